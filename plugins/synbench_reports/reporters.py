@@ -1,0 +1,121 @@
+"""The reporters: rich (terminal), Markdown and JSON renderings of a JSON report."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any, TextIO
+
+from synbench_reports.tables import (
+    best_rows,
+    column_title,
+    comparison_rows,
+    fmt,
+    mean_sd,
+    small_sample_note,
+)
+
+
+def _flag_note(report: Mapping[str, Any], label: str) -> str | None:
+    cells = [c for c in report["cells"] if c["agent_label"] == label]
+    flagged = sum(1 for c in cells for cp in c["checkpoints"] if cp["flagged"])
+    total = sum(len(c["checkpoints"]) for c in cells)
+    if not flagged:
+        return None
+    excluded = (report["suite"].get("evaluation") or {}).get("exclude_flagged")
+    how = "excluded from" if excluded else "included in"
+    return f"{flagged} of {total} checkpoints flagged near-static ({how} FSA/DSA/SEA)."
+
+
+def _windows_note(report: Mapping[str, Any], label: str) -> str | None:
+    lengths = [cp["window"][1] for c in report["cells"] if c["agent_label"] == label
+               for cp in c["checkpoints"] if cp["window"]]
+    if not lengths:
+        return None
+    return f"synergy windows: {min(lengths)}–{max(lengths)} steps"
+
+
+class RichReporter:
+    """Terminal tables: one per agent, rows algorithms, mean ± sd over seeds, p-values between algorithms."""
+
+    name = "rich"
+    description = "terminal tables (rich)"
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Print the leaderboard tables to ``stream``."""
+        from rich.console import Console
+        from rich.table import Table
+
+        console = Console(file=stream, width=max(120, Console().width))
+        suite = report["suite"]["suite"]
+        console.print(f"[bold]{suite['name']}[/] — profile {report['suite'].get('profile') or '-'}, "
+                      f"{report['test']} test (Holm-adjusted in brackets)", highlight=False)
+        for table in report["tables"]:
+            out = Table(title=f"{table['agent']}", title_justify="left", show_lines=False)
+            out.add_column("algorithm")
+            out.add_column("n", justify="right")
+            for column in table["columns"]:
+                out.add_column(column_title(table, column, report["units"]), justify="right")
+            best = {column: best_rows(table, column) for column in table["columns"]}
+            for i, row in enumerate(table["rows"]):
+                values = [mean_sd(row["metrics"][c]) for c in table["columns"]]
+                values = [f"[bold]{v}[/]" if i in best[c] else v for v, c in zip(values, table["columns"],
+                                                                                     strict=True)]
+                n = str(row["n"]) + (f" (+{row['pending']} pending)" if row["pending"] else "")
+                out.add_row(row["algorithm"], n, *values)
+            for cells in comparison_rows(table):
+                out.add_row(f"[dim]p: {cells[0]}[/]", "", *[f"[dim]{c}[/]" for c in cells[1:]])
+            console.print(out)
+            for note in (_windows_note(report, table["agent"]), _flag_note(report, table["agent"]),
+                         small_sample_note(table)):
+                if note:
+                    console.print(f"  [dim]{note}[/]", highlight=False)
+
+
+class MarkdownReporter:
+    """GitHub-flavoured Markdown tables."""
+
+    name = "md"
+    description = "Markdown tables"
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Write one Markdown table per agent to ``stream``."""
+        suite = report["suite"]["suite"]
+        stream.write(f"# {suite['name']}\n\nProfile: {report['suite'].get('profile') or '-'}; test: "
+                     f"{report['test']} (Holm-adjusted p in brackets). Values are mean ± sd over seeds.\n")
+        for table in report["tables"]:
+            headers = ["algorithm", "n"] + [column_title(table, c, report["units"]) for c in table["columns"]]
+            stream.write(f"\n## {table['agent']}\n\n| " + " | ".join(headers) + " |\n")
+            stream.write("|" + "|".join(["---"] + ["---:"] * (len(headers) - 1)) + "|\n")
+            best = {column: best_rows(table, column) for column in table["columns"]}
+            for i, row in enumerate(table["rows"]):
+                values = [mean_sd(row["metrics"][c]) for c in table["columns"]]
+                values = [f"**{v}**" if i in best[c] else v for v, c in zip(values, table["columns"], strict=True)]
+                stream.write("| " + " | ".join([row["algorithm"], str(row["n"]), *values]) + " |\n")
+            for cells in comparison_rows(table):
+                stream.write("| " + " | ".join([f"p: {cells[0]}", "", *cells[1:]]) + " |\n")
+            notes = [n for n in (_windows_note(report, table["agent"]), _flag_note(report, table["agent"]),
+                                 small_sample_note(table)) if n]
+            if notes:
+                stream.write("\n" + "\n".join(f"- {n}" for n in notes) + "\n")
+
+
+class JsonReporter:
+    """The JSON report itself (schema in docs/results.md)."""
+
+    name = "json"
+    description = "the JSON report (machine-readable, versioned schema)"
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Write the report as indented JSON."""
+        json.dump(report, stream, indent=2, sort_keys=False, default=_jsonable)
+        stream.write("\n")
+
+
+def _jsonable(value: Any) -> Any:
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+__all__ = ["JsonReporter", "MarkdownReporter", "RichReporter", "fmt"]

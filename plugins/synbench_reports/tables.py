@@ -1,0 +1,82 @@
+"""Turning a JSON report's tables into rows of strings (shared by the rich and Markdown reporters)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+LABELS = {
+    "performance": "performance",
+    "performance_energy": "perf./energy",
+    "energy": "energy [J]",
+    "fsa": "FSA",
+    "dsa": "DSA",
+    "sea": "SEA",
+}
+
+
+def fmt(value: float | None, digits: int = 3) -> str:
+    """A number with ``digits`` significant digits, or ``n/a``."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "n/a"
+    if value != 0 and (abs(value) >= 1e5 or abs(value) < 1e-3):
+        return f"{value:.{digits - 1}e}"
+    return f"{value:.{digits}g}"
+
+
+def mean_sd(summary: Mapping[str, Any]) -> str:
+    """``mean ± sd`` (or ``mean`` for one seed, ``n/a`` without values)."""
+    if summary["mean"] is None:
+        return "n/a"
+    if summary["sd"] is None:
+        return fmt(summary["mean"])
+    return f"{fmt(summary['mean'])} ± {fmt(summary['sd'])}"
+
+
+def column_title(table: Mapping[str, Any], column: str, units: Mapping[str, str]) -> str:
+    """Column heading with an arrow for the better direction."""
+    arrow = "↑" if table["directions"].get(column) == "higher" else "↓"
+    label = LABELS.get(column, column)
+    if column == "performance":
+        unit = units.get(column, "")
+        label = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}.get(
+            table.get("performance_kind"), "performance") + (f" [{unit}]" if unit else "")
+    return f"{label} {arrow}"
+
+
+def best_rows(table: Mapping[str, Any], column: str) -> set[int]:
+    """Indices of the rows with the best mean in ``column``."""
+    means = [(i, r["metrics"][column]["mean"]) for i, r in enumerate(table["rows"])]
+    means = [(i, m) for i, m in means if m is not None]
+    if len(means) < 2:
+        return set()
+    pick = max if table["directions"].get(column) == "higher" else min
+    best = pick(m for _, m in means)
+    return {i for i, m in means if m == best}
+
+
+def comparison_rows(table: Mapping[str, Any]) -> list[list[str]]:
+    """One row per algorithm pair: ``a vs b`` then the p-value of each column (Holm-adjusted in brackets)."""
+    pairs: dict[tuple[str, str], dict[str, Any]] = {}
+    for c in table["comparisons"]:
+        pairs.setdefault((c["a"], c["b"]), {})[c["metric"]] = c
+    rows = []
+    for (a, b), by_metric in pairs.items():
+        cells = [f"{a} vs {b}"]
+        for column in table["columns"]:
+            c = by_metric.get(column)
+            if c is None or c["p_value"] is None:
+                cells.append("n/a")
+            else:
+                cells.append(f"{fmt(c['p_value'], 2)} ({fmt(c['p_holm'], 2)})")
+        rows.append(cells)
+    return rows
+
+
+def small_sample_note(table: Mapping[str, Any]) -> str | None:
+    """A warning when some algorithm has fewer than 5 seeds."""
+    small = [r["algorithm"] for r in table["rows"] if 0 < r["n"] < 5]
+    if not small:
+        return None
+    return f"n < 5 seeds for {', '.join(small)}: t-tests have little power; read p-values with care."

@@ -1,0 +1,374 @@
+"""The protocols that plugins implement: Agent, Algorithm, Policy, Metric, Reporter, Executor.
+
+Only the standard library and numpy are imported here, so a plugin author can read this module top to
+bottom and know the whole contract. ``gymnasium`` appears in type hints only.
+
+Units and shapes used throughout synbench:
+
+- time is counted in **environment steps** (one ``env.step`` call); ``dt`` is seconds per env step;
+- ``J`` is the number of actuated joints, ``A`` the action dimension (usually ``A == J``);
+- angles are radians, positions metres, velocities m/s or rad/s, work joules.
+
+Signals an agent's env must report
+----------------------------------
+After every ``env.step(action)`` the env's ``info[SIGNALS_KEY]`` is a dict with:
+
+=====================  ==========  ============================================================
+key                    shape       meaning
+=====================  ==========  ============================================================
+``ctrl``               (J,)        control actually applied, actuator units (after mirroring)
+``actuator_force``     (J,)        actuator force/torque at the end of the step (N or N·m)
+``actuator_velocity``  (J,)        actuator velocity at the end of the step (m/s or rad/s)
+``work``               ()          Σ over physics substeps of Σ_j |force_j · velocity_j| · dt_phys (J)
+``qpos``               (J,)        angles of the actuated joints after the step (rad)
+``forward_velocity``   ()          forward (x) velocity of the root after the step (m/s)
+``task_error``         (E,)        optional: tracking error vector, e.g. fingertip − target (m)
+``contacts``           (C,)        optional: foot contacts (1.0 = touching)
+=====================  ==========  ============================================================
+
+``env.reset()`` should also return ``info[SIGNALS_KEY] = {"qpos": (J,)}``, the joint angles at reset,
+so that joint-angle increments of the first step are exact.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TextIO, runtime_checkable
+
+import numpy as np
+
+from synbench.errors import InvalidParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import gymnasium
+
+    from synbench.rollout import RolloutBatch
+
+SIGNALS_KEY = "synbench"
+"""Key of the per-step signal dict in the ``info`` that an agent's env returns from ``step``."""
+
+REQUIRED_SIGNALS = ("ctrl", "actuator_force", "actuator_velocity", "work", "qpos", "forward_velocity")
+OPTIONAL_SIGNALS = ("task_error", "contacts")
+
+Direction = Literal["higher", "lower"]
+
+
+# --------------------------------------------------------------------------------------------------
+# Parameters
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter of an agent or algorithm, with what values are valid.
+
+    Attributes:
+        name: the key used in suite files and ``gymnasium.make(id, **params)``.
+        default: value used when the suite does not set it.
+        description: one line for ``synbench agents`` and the docs.
+        choices: the only valid values, if the parameter is categorical (or a fixed set of numbers).
+        minimum: smallest valid value (inclusive), for numbers.
+        maximum: largest valid value (inclusive), for numbers.
+        exclusive_minimum: if true, ``minimum`` itself is not valid (e.g. a scale that must be > 0).
+    """
+
+    name: str
+    default: Any
+    description: str
+    choices: tuple[Any, ...] | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    exclusive_minimum: bool = False
+
+    def valid_values(self) -> str:
+        """Describe the valid values in words, for error messages and listings."""
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        low = "" if self.minimum is None else f"{'>' if self.exclusive_minimum else '>='} {self.minimum}"
+        high = "" if self.maximum is None else f"<= {self.maximum}"
+        return " and ".join(p for p in (low, high) if p) or "any value"
+
+    def check(self, value: Any, owner: str) -> Any:
+        """Return ``value`` if valid, else raise :class:`InvalidParameterError` naming what is valid."""
+        bad = InvalidParameterError(
+            f"{owner}: invalid value {value!r} for parameter '{self.name}'; valid: {self.valid_values()}."
+        )
+        if self.choices is not None:
+            if value not in self.choices or isinstance(value, bool) != isinstance(self.choices[0], bool):
+                raise bad
+            return value
+        if self.minimum is not None or self.maximum is not None:
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise bad
+            if self.minimum is not None and (
+                value < self.minimum or (self.exclusive_minimum and value == self.minimum)
+            ):
+                raise bad
+            if self.maximum is not None and value > self.maximum:
+                raise bad
+        return value
+
+
+def resolve_parameters(
+    specs: Iterable[ParameterSpec], given: Mapping[str, Any], owner: str
+) -> dict[str, Any]:
+    """Merge ``given`` over the defaults of ``specs`` and validate every value.
+
+    Args:
+        specs: the parameters the owner accepts.
+        given: values from a suite file or ``gymnasium.make`` keyword arguments.
+        owner: who is being configured (e.g. ``"agent 'halfcheetah'"``), used in error messages.
+
+    Returns:
+        A new dict with one entry per spec.
+
+    Raises:
+        InvalidParameterError: for an unknown key or an invalid value, naming what is valid.
+    """
+    by_name = {spec.name: spec for spec in specs}
+    unknown = sorted(set(given) - set(by_name))
+    if unknown:
+        from synbench.errors import did_you_mean
+
+        hint = did_you_mean(unknown[0], by_name)
+        raise InvalidParameterError(
+            f"{owner}: unknown parameter '{unknown[0]}'.{hint} Valid parameters: "
+            f"{', '.join(sorted(by_name)) or '(none)'}."
+        )
+    return {name: spec.check(given.get(name, spec.default), owner) for name, spec in by_name.items()}
+
+
+# --------------------------------------------------------------------------------------------------
+# Agents
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class WindowSpec:
+    """Which steps of a rollout the synergy metrics look at (DESIGN.md §3, "Window").
+
+    Attributes:
+        kind: ``"distance"`` (running: length until ``distance`` metres are covered) or ``"fixed"``.
+        start: first step of the window.
+        distance: metres to cover, for ``kind == "distance"``.
+        length: number of steps, for ``kind == "fixed"``.
+    """
+
+    kind: Literal["distance", "fixed"]
+    start: int
+    distance: float | None = None
+    length: int | None = None
+
+
+@dataclass(frozen=True)
+class AgentInfo:
+    """What an agent is, for one set of parameter values.
+
+    Attributes:
+        name: the registered agent name.
+        params: the resolved parameter values.
+        actuator_names: names in action-index order (spatial-synergy labels); ``len == J``.
+        joint_names: the actuated joints, in the same order.
+        dt: seconds per env step.
+        performance: the task's performance measure: ``"distance"`` (m, higher is better),
+            ``"tracking_rms"`` (m, lower) or ``"height_rms"`` (m, lower).
+        window: the synergy window of its task.
+        tracked_site: name of the MuJoCo site a model-based controller tracks, or ``None``.
+        gymnasium_id: the Gymnasium id under which ``gymnasium.make`` builds it, if any.
+    """
+
+    name: str
+    params: Mapping[str, Any]
+    actuator_names: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    dt: float
+    performance: Literal["distance", "tracking_rms", "height_rms"]
+    window: WindowSpec
+    tracked_site: str | None = None
+    gymnasium_id: str | None = None
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """A robot and task: makes Gymnasium envs that report :data:`SIGNALS_KEY` signals every step."""
+
+    name: str
+    description: str
+
+    def parameters(self) -> tuple[ParameterSpec, ...]:
+        """The parameters a suite may set, with defaults and valid values."""
+        ...
+
+    def info(self, params: Mapping[str, Any]) -> AgentInfo:
+        """Describe the agent for ``params`` (already resolved by :func:`resolve_parameters`)."""
+        ...
+
+    def make_env(self, params: Mapping[str, Any]) -> gymnasium.Env:
+        """Build one env for ``params``; seeding happens through ``env.reset(seed=...)``."""
+        ...
+
+
+# --------------------------------------------------------------------------------------------------
+# Algorithms and policies
+# --------------------------------------------------------------------------------------------------
+@runtime_checkable
+class Policy(Protocol):
+    """A frozen, deterministic policy handed out at a checkpoint."""
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Map one observation of shape (obs_dim,) to one action of shape (A,), deterministically."""
+        ...
+
+    def save(self, path: Path) -> Path | None:
+        """Save the model under ``path`` (without suffix); return the written file or ``None``."""
+        ...
+
+
+CheckpointCallback = Callable[[int, Policy], None]
+"""Called by an algorithm at each checkpoint with (env steps so far, deterministic policy)."""
+
+
+@dataclass
+class TrainContext:
+    """Everything an algorithm needs to train one cell.
+
+    Attributes:
+        make_env: builds a fresh training env (unseeded; the algorithm seeds it from ``seed``).
+        agent: what the env is.
+        total_steps: training budget in env steps.
+        checkpoints: ascending env-step counts at which ``on_checkpoint`` must be called; the last
+            one equals ``total_steps``.
+        seed: the cell's seed; the algorithm seeds its own RNGs (numpy, torch, env) from it.
+        hyperparameters: resolved hyperparameters (defaults merged with the suite's).
+        workdir: a scratch directory that belongs to this cell.
+        num_threads: CPU threads the algorithm may use (workers × threads never exceeds the cores).
+        device: ``"cpu"`` or a torch device string.
+        on_checkpoint: the callback.
+    """
+
+    make_env: Callable[[], gymnasium.Env]
+    agent: AgentInfo
+    total_steps: int
+    checkpoints: tuple[int, ...]
+    seed: int
+    hyperparameters: dict[str, Any]
+    workdir: Path
+    num_threads: int
+    on_checkpoint: CheckpointCallback
+    device: str = "cpu"
+
+
+@runtime_checkable
+class Algorithm(Protocol):
+    """Produces policies: trains and calls back at every checkpoint (counted in env steps).
+
+    Attributes:
+        name: registered name.
+        description: one line.
+        needs_training: ``False`` for controllers (e.g. PD) that yield a single checkpoint at step 0.
+    """
+
+    name: str
+    description: str
+    needs_training: bool
+
+    def default_hyperparameters(self) -> dict[str, Any]:
+        """Hyperparameters a suite may override, with their defaults."""
+        ...
+
+    def incompatibility(self, agent: AgentInfo, env: gymnasium.Env) -> str | None:
+        """Return why this algorithm cannot drive ``agent`` (e.g. a discrete action space), or ``None``."""
+        ...
+
+    def train(self, context: TrainContext) -> None:
+        """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule."""
+        ...
+
+
+# --------------------------------------------------------------------------------------------------
+# Metrics, reporters, executors
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EvaluationSettings:
+    """How checkpoints are evaluated (the suite's ``[evaluation]`` table, resolved).
+
+    Attributes:
+        rollouts: R deterministic rollouts per checkpoint.
+        steps: T steps per rollout.
+        components: K, the number of spatiotemporal components (default R − 1).
+        variant: R² variant, ``"reference"`` or ``"vaf"``.
+        rule: surface-area integration rule, ``"simpson"`` or ``"trapezoid"``.
+        signal: synergy source signal, ``"ctrl"`` or ``"actuator_force"``.
+        align: circular shift of each rollout to joint 0's peak (``"peak"``) or none (``"none"``).
+        window: the agent's window, possibly overridden by the suite.
+        static_distance: a checkpoint whose rollout 0 travels less than this (m) is flagged as
+            near-static (running tasks only).
+        static_signal_std: a checkpoint whose source signal's std is below this is flagged.
+        exclude_flagged: leave flagged checkpoints out of FSA/DSA/SEA.
+    """
+
+    rollouts: int
+    steps: int
+    components: int
+    variant: Literal["reference", "vaf"]
+    rule: Literal["simpson", "trapezoid"]
+    signal: Literal["ctrl", "actuator_force"]
+    align: Literal["peak", "none"]
+    window: WindowSpec
+    static_distance: float
+    static_signal_std: float
+    exclude_flagged: bool
+
+
+@runtime_checkable
+class Metric(Protocol):
+    """A per-checkpoint metric: one number from one checkpoint's rollouts.
+
+    Attributes:
+        name: registered name (a column in tables and the JSON report).
+        direction: ``"higher"`` or ``"lower"`` is better.
+        unit: unit of the value (``""`` for dimensionless).
+        description: one line.
+    """
+
+    name: str
+    direction: Direction
+    unit: str
+    description: str
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Return the value, or ``None`` where the metric does not apply to this agent."""
+        ...
+
+
+@runtime_checkable
+class Reporter(Protocol):
+    """Renders a JSON report (see docs/results.md) for people or machines."""
+
+    name: str
+    description: str
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Write the rendering of ``report`` to ``stream``."""
+        ...
+
+
+@runtime_checkable
+class Executor(Protocol):
+    """Runs cells, possibly in parallel or on a cluster."""
+
+    name: str
+    description: str
+
+    def map(self, function: Callable[[Any], Any], items: list[Any], workers: int) -> Iterator[Any]:
+        """Apply ``function`` to every item, yielding results in completion order."""
+        ...
+
+
+@dataclass
+class Registration:
+    """One registered object and the plugin that registered it (for error messages and listings)."""
+
+    name: str
+    obj: Any
+    plugin: str
+    extra: dict[str, Any] = field(default_factory=dict)

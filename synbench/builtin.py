@@ -1,0 +1,20 @@
+"""The core's own plugin: the standard metrics and the local executor, registered like any plugin's."""
+
+from __future__ import annotations
+
+from synbench.executors import LocalExecutor
+from synbench.hookspecs import Register, hookimpl
+from synbench.standard_metrics import STANDARD_METRICS
+
+
+@hookimpl
+def register_metrics(register: Register) -> None:
+    """Register performance, return, energy, energy_ref, energy_index, performance_energy, ee_index."""
+    for metric in STANDARD_METRICS:
+        register(metric)
+
+
+@hookimpl
+def register_executors(register: Register) -> None:
+    """Register the local executor."""
+    register(LocalExecutor())

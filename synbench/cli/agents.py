@@ -1,0 +1,53 @@
+"""``synbench agents``: registered agents with their parameters, actuators, dt and synergy window."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from typing import Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+
+def describe_agents() -> list[dict[str, Any]]:
+    """Every registered agent, described with its default parameters (JSON-ready)."""
+    from synbench.api import resolve_parameters
+    from synbench.plugins import load_plugins
+
+    plugins = load_plugins()
+    described = []
+    for registration in plugins.agents:
+        agent = registration.obj
+        specs = agent.parameters()
+        info = agent.info(resolve_parameters(specs, {}, f"agent '{agent.name}'"))
+        described.append({
+            "name": agent.name, "plugin": registration.plugin, "description": agent.description,
+            "parameters": [{**asdict(p), "valid": p.valid_values()} for p in specs],
+            "defaults": asdict(info),
+        })
+    return described
+
+
+def agents_command(as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table.")) -> None:
+    """List agents: parameters with valid values, actuators, dt, performance measure and window."""
+    described = describe_agents()
+    if as_json:
+        typer.echo(json.dumps(described, indent=2, default=str))
+        return
+    table = Table(title="synbench agents")
+    for column in ("agent", "parameters", "actuators", "dt", "performance", "window"):
+        table.add_column(column)
+    for entry in described:
+        info = entry["defaults"]
+        params = "\n".join(f"{p['name']} = {p['default']!r} ({p['valid']})" for p in entry["parameters"])
+        window = {k: v for k, v in info["window"].items() if v is not None}
+        table.add_row(entry["name"], params or "-", ", ".join(info["actuator_names"]), f"{info['dt']:g} s",
+                      info["performance"], ", ".join(f"{k}={v}" for k, v in window.items()))
+    Console().print(table)
+
+
+def register(app: typer.Typer) -> None:
+    """Add the command to ``app``."""
+    app.command("agents")(agents_command)

@@ -1,0 +1,60 @@
+"""The one family of errors a user can cause.
+
+Every mistake a user can make (a bad suite file, an unknown name, an invalid parameter, an old results
+store) raises a :class:`SynbenchError`. The CLI catches this family in exactly one place, prints the
+message and exits with code 2; any other exception is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class SynbenchError(Exception):
+    """A mistake the user can fix: the message says what was wrong, where, what is valid and how to fix it."""
+
+
+class SuiteError(SynbenchError):
+    """A suite file that cannot be read or does not validate."""
+
+
+class UnknownNameError(SynbenchError):
+    """A name (algorithm, agent, metric, reporter, ...) that no loaded plugin registered."""
+
+
+class PluginError(SynbenchError):
+    """A plugin that misbehaves in a way the user must resolve (e.g. two plugins claim one name)."""
+
+
+class InvalidParameterError(SynbenchError, ValueError):
+    """A parameter value outside what an agent or algorithm accepts."""
+
+
+class StoreError(SynbenchError):
+    """A results store that cannot be used as asked (old schema, foreign suite, missing)."""
+
+
+class DependencyNotInstalled(SynbenchError, ImportError):
+    """An optional dependency that a plugin needs is missing; the message names the install command."""
+
+
+def did_you_mean(name: str, valid: Iterable[str]) -> str:
+    """Return ``" Did you mean 'x'?"`` for the closest valid name, or an empty string.
+
+    Args:
+        name: the name the user gave.
+        valid: the names that would have been accepted.
+    """
+    close = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.6)
+    return f" Did you mean '{close[0]}'?" if close else ""
+
+
+def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
+    """Build the standard error for an unknown ``kind`` called ``name``, listing what is valid."""
+    valid = sorted(valid)
+    listed = ", ".join(valid) if valid else "(none registered)"
+    return UnknownNameError(
+        f"Unknown {kind} '{name}'.{did_you_mean(name, valid)} Valid {kind}s: {listed}. "
+        f"Run `synbench plugins` to see what each installed plugin registers."
+    )

@@ -1,0 +1,136 @@
+"""Running a suite: expand it into cells, skip finished ones, execute the rest, report progress.
+
+This is the Python API behind ``synbench run``; the CLI is a thin wrapper over :func:`run_suite`.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from synbench import provenance
+from synbench.evaluator import Cell, CellJob, CellOutcome, expand_cells, run_cell_job
+from synbench.executors import threads_per_worker
+from synbench.plugins import Plugins, load_plugins
+from synbench.store import Store
+from synbench.suite import Suite, load_suite
+
+
+@dataclass
+class RunPlan:
+    """A suite resolved into cells, with what is already done."""
+
+    suite: Suite
+    cells: list[Cell]
+    out: Path
+    to_run: list[Cell]
+    skipped: list[Cell]
+
+
+@dataclass
+class Progress:
+    """What a progress display is told, about once per second.
+
+    Attributes:
+        done_checkpoints: checkpoints stored so far for the cells of this run that still had to run.
+        total_checkpoints: checkpoints those cells will store.
+        running: cell id → checkpoints stored so far, for cells currently running.
+        finished: outcomes of finished cells.
+        elapsed: seconds since the run started.
+    """
+
+    done_checkpoints: int
+    total_checkpoints: int
+    running: dict[str, int]
+    finished: list[CellOutcome] = field(default_factory=list)
+    elapsed: float = 0.0
+
+    @property
+    def eta(self) -> float | None:
+        """Seconds left, extrapolated from the checkpoints done so far (``None`` before the first)."""
+        if self.done_checkpoints == 0:
+            return None
+        return self.elapsed * (self.total_checkpoints - self.done_checkpoints) / self.done_checkpoints
+
+
+def plan_run(suite_path: Path, *, profile: str | None = None, algorithms: list[str] | None = None,
+             seeds: int | None = None, out: Path | None = None, force: bool = False,
+             plugins: Plugins | None = None) -> RunPlan:
+    """Load, validate and expand a suite; decide which cells run (all with ``force``)."""
+    plugins = plugins or load_plugins()
+    suite = load_suite(suite_path, profile)
+    if seeds is not None:
+        suite = suite.model_copy(update={"seeds": seeds})
+    cells = expand_cells(suite, plugins, algorithms)
+    out = Path(out) if out is not None else Path("results") / suite.suite.name
+    store_path = out / "synbench.db"
+    done: set[str] = set()
+    if store_path.exists() and not force:
+        store = Store.open(out)
+        done = {c.id for c in cells if store.cell_status(c.id) == "done"}
+        store.close()
+    to_run = [c for c in cells if c.id not in done]
+    return RunPlan(suite, cells, out, to_run, [c for c in cells if c.id in done])
+
+
+def execute(plan: RunPlan, *, workers: int = 1, executor: str = "local", plugins: Plugins | None = None,
+            on_progress: Callable[[Progress], None] | None = None, save_models: bool = True) -> list[CellOutcome]:
+    """Run the plan's cells and return their outcomes (a failed cell never stops the others).
+
+    Args:
+        plan: from :func:`plan_run`.
+        workers: cells run at once; each gets ``cores // workers`` torch threads (at least 1).
+        executor: the registered executor to use.
+        plugins: the loaded plugins.
+        on_progress: called about once per second with a :class:`Progress`.
+        save_models: store each checkpoint's model file.
+    """
+    plugins = plugins or load_plugins()
+    store = Store.create(plan.out)
+    metric_names = tuple(m.name for m in plugins.metrics)
+    store.start_run(
+        {**plan.suite.model_dump(mode="json"), "cells": [c.id for c in plan.cells]},
+        {**provenance.collect(plugins.versions()), "metric_variant": plan.suite.evaluation.variant},
+        [c.as_dict() for c in plan.cells],
+    )
+    threads = threads_per_worker(workers)
+    jobs = [CellJob(c, str(plan.out), metric_names, threads, save_models) for c in plan.to_run]
+    outcomes: list[CellOutcome] = []
+    worker = threading.Thread(
+        target=lambda: outcomes.extend(plugins.executors.get(executor).map(run_cell_job, jobs, workers)),
+        daemon=True, name="synbench-cells")
+    started = time.perf_counter()
+    worker.start()
+    total = sum(len(c.checkpoints) if plugins.algorithms.get(c.algorithm).needs_training else 1
+                for c in plan.to_run)
+    while worker.is_alive():
+        worker.join(timeout=1.0)
+        if on_progress is not None:
+            on_progress(_progress(store, plan.to_run, total, outcomes, time.perf_counter() - started))
+    store.close()
+    return outcomes
+
+
+def _progress(store: Store, cells: list[Cell], total: int, outcomes: list[CellOutcome],
+              elapsed: float) -> Progress:
+    ids = [c.id for c in cells]
+    counts = dict.fromkeys(ids, 0)
+    if ids:
+        marks = ",".join("?" * len(ids))
+        for cell_id, count in store.connection.execute(
+                f"SELECT cell_id, COUNT(*) FROM checkpoints WHERE cell_id IN ({marks}) GROUP BY cell_id", ids):
+            counts[cell_id] = count
+    statuses = {c["id"]: c["status"] for c in store.cells(ids)}
+    running = {cid: counts[cid] for cid in ids if statuses.get(cid) == "running"}
+    return Progress(sum(counts.values()), total, running, list(outcomes), elapsed)
+
+
+def run_suite(suite_path: Path, **options: object) -> tuple[RunPlan, list[CellOutcome]]:
+    """Plan and execute a suite in one call (keyword options of :func:`plan_run` and :func:`execute`)."""
+    plan_keys = {"profile", "algorithms", "seeds", "out", "force"}
+    plan = plan_run(suite_path, **{k: v for k, v in options.items() if k in plan_keys})  # type: ignore[arg-type]
+    outcomes = execute(plan, **{k: v for k, v in options.items() if k not in plan_keys})  # type: ignore[arg-type]
+    return plan, outcomes

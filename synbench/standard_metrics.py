@@ -1,0 +1,144 @@
+"""The standard per-checkpoint metrics (DESIGN.md §3), as Metric objects over a RolloutBatch.
+
+Each value is computed per rollout and then averaged over the R rollouts. The synergy areas (``sa``,
+``spatial_sa``) are not here: they need the checkpoint's window, which the evaluator computes once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from synbench.api import AgentInfo, Direction, EvaluationSettings
+from synbench.metrics import energy
+from synbench.rollout import RolloutBatch
+
+PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
+    "distance": "higher",
+    "tracking_rms": "lower",
+    "height_rms": "lower",
+}
+PERFORMANCE_UNITS = {"distance": "m", "tracking_rms": "m", "height_rms": "m"}
+
+
+def performance_per_rollout(batch: RolloutBatch, agent: AgentInfo) -> np.ndarray:
+    """The task performance of each rollout, shape (R,): distance (m) or RMS error (m)."""
+    if agent.performance == "distance":
+        return energy.distance(batch.forward_velocity, batch.dt)
+    if batch.task_error is None:
+        raise ValueError(f"agent '{agent.name}' declares performance '{agent.performance}' but its env "
+                         f"reports no 'task_error' signal")
+    return energy.rms_error(batch.task_error)
+
+
+@dataclass(frozen=True)
+class Performance:
+    """The task's performance measure (direction depends on the agent's task; see PERFORMANCE_DIRECTIONS)."""
+
+    name: str = "performance"
+    direction: Direction = "higher"
+    unit: str = "m"
+    description: str = "running: distance Σ v_x·dt (m, higher); tracking/squat: RMS error (m, lower)"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts of the per-rollout performance."""
+        return float(performance_per_rollout(batch, agent).mean())
+
+
+@dataclass(frozen=True)
+class Return:
+    """Undiscounted episode return Σ_t r_t."""
+
+    name: str = "return"
+    direction: Direction = "higher"
+    unit: str = ""
+    description: str = "undiscounted return Σ_t r_t of the env's reward"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts."""
+        return float(batch.reward.sum(axis=1).mean())
+
+
+@dataclass(frozen=True)
+class Energy:
+    """Mechanical work Σ over physics substeps of Σ_j |τ_j·q̇_j|·dt (thesis eq. 2.2.4 done exactly)."""
+
+    name: str = "energy"
+    direction: Direction = "lower"
+    unit: str = "J"
+    description: str = "mechanical work Σ|τ·q̇|·dt over physics substeps (J)"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts."""
+        return float(energy.work_from_steps(batch.work).mean())
+
+
+@dataclass(frozen=True)
+class EnergyRef:
+    """The reference code's energy proxy Σ_t Σ_j |a_j|·|Δq_j| (ctrl units × rad)."""
+
+    name: str = "energy_ref"
+    direction: Direction = "lower"
+    unit: str = "ctrl·rad"
+    description: str = "reference-code proxy Σ|a|·|Δq| of applied ctrl and joint angles"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts."""
+        return float(energy.energy_ref(batch.ctrl, batch.qpos).mean())
+
+
+@dataclass(frozen=True)
+class EnergyIndex:
+    """Σ_t Σ_j a_j² of the applied control (thesis eq. 4.2.3)."""
+
+    name: str = "energy_index"
+    direction: Direction = "lower"
+    unit: str = "ctrl²"
+    description: str = "energy index Σ a² of the applied control"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts."""
+        return float(energy.energy_index(batch.ctrl).mean())
+
+
+@dataclass(frozen=True)
+class PerformanceEnergy:
+    """Performance / energy for running tasks (m/J); not applicable to tracking tasks."""
+
+    name: str = "performance_energy"
+    direction: Direction = "higher"
+    unit: str = "m/J"
+    description: str = "performance / energy (running tasks), per rollout then averaged"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts of distance / work; ``None`` for error-based tasks or zero work."""
+        if agent.performance != "distance":
+            return None
+        work = energy.work_from_steps(batch.work)
+        if np.any(work <= 0):
+            return None
+        return float(energy.performance_energy(performance_per_rollout(batch, agent), work).mean())
+
+
+@dataclass(frozen=True)
+class EEIndex:
+    """E-E index (1 / RMS error) / energy for tracking tasks (thesis §2.3.1.3)."""
+
+    name: str = "ee_index"
+    direction: Direction = "higher"
+    unit: str = "1/(m·J)"
+    description: str = "(1 / RMS tracking error) / energy (tracking tasks)"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts; ``None`` for tasks without a tracking error."""
+        if agent.performance != "tracking_rms" or batch.task_error is None:
+            return None
+        work = energy.work_from_steps(batch.work)
+        rms = energy.rms_error(batch.task_error)
+        if np.any(work <= 0) or np.any(rms <= 0):
+            return None
+        return float(energy.ee_index(rms, work).mean())
+
+
+STANDARD_METRICS = (Performance(), Return(), Energy(), EnergyRef(), EnergyIndex(), PerformanceEnergy(), EEIndex())
