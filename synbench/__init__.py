@@ -12,6 +12,21 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0+unknown"
 
+from synbench.api import (
+    SIGNALS_KEY,
+    Agent,
+    AgentInfo,
+    Algorithm,
+    EvaluationSettings,
+    Executor,
+    Metric,
+    ParameterSpec,
+    Policy,
+    Reporter,
+    TrainContext,
+    WindowSpec,
+    resolve_parameters,
+)
 from synbench.errors import (
     DependencyNotInstalled,
     InvalidParameterError,
@@ -20,15 +35,31 @@ from synbench.errors import (
     SynbenchError,
     UnknownNameError,
 )
-from synbench.hookspecs import hookimpl
+from synbench.hookspecs import Register, hookimpl
+from synbench.rollout import RolloutBatch
 
 __all__ = [
+    "SIGNALS_KEY",
+    "Agent",
+    "AgentInfo",
+    "Algorithm",
     "DependencyNotInstalled",
+    "EvaluationSettings",
+    "Executor",
     "InvalidParameterError",
+    "Metric",
+    "ParameterSpec",
     "PluginError",
+    "Policy",
+    "Register",
+    "Reporter",
+    "RolloutBatch",
     "SuiteError",
     "SynbenchError",
+    "TrainContext",
     "UnknownNameError",
+    "WindowSpec",
     "__version__",
     "hookimpl",
+    "resolve_parameters",
 ]

@@ -138,20 +138,39 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
             _check_compatible(plugins, algo_name, agent, info, params, where)
             hyper = dict(suite.algorithms[algo_name].hyperparameters)
             for seed in suite.seed_list():
-                payload = {"agent": agent_name, "params": params, "algorithm": algo_name, "hyper": hyper,
-                           "seed": seed, "steps": suite.training.steps, "schedule": suite.training.schedule(),
-                           "evaluation": evaluation, "device": suite.training.device}
-                cells.append(Cell(
-                    id=_cell_id(label, algo_name, seed, payload), agent=agent_name, agent_label=label,
-                    agent_params=params, algorithm=algo_name, hyperparameters=hyper, seed=seed,
-                    total_steps=suite.training.steps, checkpoints=suite.training.schedule(),
-                    evaluation=evaluation, device=suite.training.device,
-                    performance=info.performance))
+                payload = {
+                    "agent": agent_name,
+                    "params": params,
+                    "algorithm": algo_name,
+                    "hyper": hyper,
+                    "seed": seed,
+                    "steps": suite.training.steps,
+                    "schedule": suite.training.schedule(),
+                    "evaluation": evaluation,
+                    "device": suite.training.device,
+                }
+                cells.append(
+                    Cell(
+                        id=_cell_id(label, algo_name, seed, payload),
+                        agent=agent_name,
+                        agent_label=label,
+                        agent_params=params,
+                        algorithm=algo_name,
+                        hyperparameters=hyper,
+                        seed=seed,
+                        total_steps=suite.training.steps,
+                        checkpoints=suite.training.schedule(),
+                        evaluation=evaluation,
+                        device=suite.training.device,
+                        performance=info.performance,
+                    )
+                )
     return cells
 
 
-def _check_compatible(plugins: Plugins, algo_name: str, agent: Any, info: AgentInfo,
-                      params: dict[str, Any], where: str) -> None:
+def _check_compatible(
+    plugins: Plugins, algo_name: str, agent: Any, info: AgentInfo, params: dict[str, Any], where: str
+) -> None:
     algorithm = plugins.algorithms.get(algo_name)
     env = agent.make_env(params)
     try:
@@ -188,10 +207,17 @@ def settings_for(cell: Cell, info: AgentInfo) -> EvaluationSettings:
     """The evaluation settings of one cell."""
     ev = cell.evaluation
     return EvaluationSettings(
-        rollouts=ev["rollouts"], steps=ev["steps"], components=ev["components"] or ev["rollouts"] - 1,
-        variant=ev["variant"], rule=ev["rule"], signal=ev["signal"], align=ev["align"],
-        window=effective_window(info.window, ev), static_distance=ev["static_distance"],
-        static_signal_std=ev["static_signal_std"], exclude_flagged=ev["exclude_flagged"],
+        rollouts=ev["rollouts"],
+        steps=ev["steps"],
+        components=ev["components"] or ev["rollouts"] - 1,
+        variant=ev["variant"],
+        rule=ev["rule"],
+        signal=ev["signal"],
+        align=ev["align"],
+        window=effective_window(info.window, ev),
+        static_distance=ev["static_distance"],
+        static_signal_std=ev["static_signal_std"],
+        exclude_flagged=ev["exclude_flagged"],
     )
 
 
@@ -217,10 +243,14 @@ class RolloutCollector:
         records = [self._one(policy, self.seed + r) for r in range(self.rollouts)]
         shortest = min(len(rec["reward"]) for rec in records)
         if shortest < 2:
-            raise SynbenchError(f"evaluation rollouts terminated after {shortest} step(s); synergy metrics "
-                                f"need rollouts of at least 2 steps")
-        stacked = {key: np.stack([np.asarray(rec[key][: shortest + (key == "qpos")]) for rec in records])
-                   for key in records[0]}
+            raise SynbenchError(
+                f"evaluation rollouts terminated after {shortest} step(s); synergy metrics "
+                f"need rollouts of at least 2 steps"
+            )
+        stacked = {
+            key: np.stack([np.asarray(rec[key][: shortest + (key == "qpos")]) for rec in records])
+            for key in records[0]
+        }
         return RolloutBatch(dt=self.dt, **stacked)
 
     def _one(self, policy: Policy, seed: int) -> dict[str, list[Any]]:
@@ -271,8 +301,9 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     window = settings.window
     signal = batch.signal(settings.signal)
     if window.kind == "distance":
-        start, length = synergy.distance_window(batch.forward_velocity[0], batch.dt, window.start,
-                                                float(window.distance))
+        start, length = synergy.distance_window(
+            batch.forward_velocity[0], batch.dt, window.start, float(window.distance)
+        )
     else:
         start, length = synergy.fixed_window(batch.n_steps, window.start, int(window.length))
     analysis = CheckpointAnalysis(window=(start, length))
@@ -286,8 +317,9 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     analysis.flag_reason = "; ".join(reasons) or None
     components = min(settings.components, batch.n_rollouts)
     try:
-        st = synergy.spatiotemporal_synergy(signal, start, length, components, settings.variant,
-                                            settings.rule, settings.align)
+        st = synergy.spatiotemporal_synergy(
+            signal, start, length, components, settings.variant, settings.rule, settings.align
+        )
         analysis.metrics["sa"] = st.area
         analysis.curves["spatiotemporal_r2"] = st.r2.tolist()
     except ValueError as exc:  # zero-variance signal: undefined, recorded as missing and flagged
@@ -304,8 +336,16 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     return analysis
 
 
-RUN_LEVEL_FINALS = ("performance", "performance_energy", "energy", "energy_ref", "energy_index",
-                    "ee_index", "return", "spatial_sa")
+RUN_LEVEL_FINALS = (
+    "performance",
+    "performance_energy",
+    "energy",
+    "energy_ref",
+    "energy_index",
+    "ee_index",
+    "return",
+    "spatial_sa",
+)
 
 
 def run_level_metrics(checkpoints: list[dict[str, Any]], exclude_flagged: bool) -> dict[str, float | None]:
@@ -390,16 +430,24 @@ class CellRunner:
         self.store.begin_cell(cell.id)
         eval_env = self.agent.make_env(cell.agent_params)
         seed = cell.evaluation["seed"] + 1000 * cell.seed
-        self.collector = RolloutCollector(eval_env, self.settings.rollouts, self.settings.steps, seed,
-                                          self.info.dt)
+        self.collector = RolloutCollector(
+            eval_env, self.settings.rollouts, self.settings.steps, seed, self.info.dt
+        )
         workdir = self.store.cell_dir(cell.id) / "work"
         workdir.mkdir(parents=True, exist_ok=True)
         checkpoints = cell.checkpoints if self.algorithm.needs_training else (0,)
         context = TrainContext(
-            make_env=lambda: self.agent.make_env(cell.agent_params), agent=self.info,
-            total_steps=cell.total_steps if self.algorithm.needs_training else 0, checkpoints=checkpoints,
-            seed=cell.seed, hyperparameters=dict(cell.hyperparameters), workdir=workdir,
-            num_threads=self.job.num_threads, on_checkpoint=self.on_checkpoint, device=cell.device)
+            make_env=lambda: self.agent.make_env(cell.agent_params),
+            agent=self.info,
+            total_steps=cell.total_steps if self.algorithm.needs_training else 0,
+            checkpoints=checkpoints,
+            seed=cell.seed,
+            hyperparameters=dict(cell.hyperparameters),
+            workdir=workdir,
+            num_threads=self.job.num_threads,
+            on_checkpoint=self.on_checkpoint,
+            device=cell.device,
+        )
         started = time.perf_counter()
         try:
             self.algorithm.train(context)
@@ -408,7 +456,8 @@ class CellRunner:
         if self.steps_seen != list(checkpoints):
             raise SynbenchError(
                 f"algorithm '{cell.algorithm}' called back at env steps {self.steps_seen}, but the "
-                f"schedule asked for {list(checkpoints)}")
+                f"schedule asked for {list(checkpoints)}"
+            )
         total = time.perf_counter() - started
         finals = run_level_metrics(self.store.checkpoints(cell.id), self.settings.exclude_flagged)
         self.store.finish_cell(cell.id, finals, total - self.eval_seconds, self.eval_seconds)
@@ -427,9 +476,17 @@ class CellRunner:
         model_file = policy.save(cell_dir / "models" / f"{step}") if self.job.save_models else None
         elapsed = time.perf_counter() - started
         self.eval_seconds += elapsed
-        self.store.add_checkpoint(self.job.cell.id, CheckpointRecord(
-            step=int(step), window=analysis.window, flagged=analysis.flag_reason is not None,
-            flag_reason=analysis.flag_reason, metrics=values, curves=analysis.curves,
-            rollout_file=str(rollout_file.relative_to(self.store.root)),
-            model_file=str(Path(model_file).relative_to(self.store.root)) if model_file else None,
-            eval_seconds=elapsed))
+        self.store.add_checkpoint(
+            self.job.cell.id,
+            CheckpointRecord(
+                step=int(step),
+                window=analysis.window,
+                flagged=analysis.flag_reason is not None,
+                flag_reason=analysis.flag_reason,
+                metrics=values,
+                curves=analysis.curves,
+                rollout_file=str(rollout_file.relative_to(self.store.root)),
+                model_file=str(Path(model_file).relative_to(self.store.root)) if model_file else None,
+                eval_seconds=elapsed,
+            ),
+        )

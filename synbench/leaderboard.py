@@ -49,16 +49,28 @@ def _comparisons(rows: list[dict[str, Any]], columns: tuple[str, ...], test: str
     for column in columns:
         for a, b in itertools.combinations(rows, 2):
             xa, xb = a["metrics"][column]["values"], b["metrics"][column]["values"]
-            entry = {"metric": column, "a": a["algorithm"], "b": b["algorithm"], "test": test,
-                     "p_value": None, "statistic": None, "hedges_g": None, "warning": None}
+            entry = {
+                "metric": column,
+                "a": a["algorithm"],
+                "b": b["algorithm"],
+                "test": test,
+                "p_value": None,
+                "statistic": None,
+                "hedges_g": None,
+                "warning": None,
+            }
             if len(xa) >= 2 and len(xb) >= 2:
                 import warnings
 
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", stats.SmallSampleWarning)
                     c = stats.compare(np.asarray(xa), np.asarray(xb), test=test)
-                entry.update(p_value=_num(c.p_value), statistic=_num(c.statistic),
-                             hedges_g=_num(c.hedges_g), warning=c.warning)
+                entry.update(
+                    p_value=_num(c.p_value),
+                    statistic=_num(c.statistic),
+                    hedges_g=_num(c.hedges_g),
+                    warning=c.warning,
+                )
             else:
                 entry["warning"] = "needs at least 2 seeds per algorithm"
             found.append(entry)
@@ -85,31 +97,53 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
     cell_entries = []
     for cell in cells:
         checkpoints = store.checkpoints(cell["id"])
-        cell_entries.append({**cell, "checkpoints": checkpoints, "run_metrics": store.run_metrics(cell["id"])})
+        cell_entries.append(
+            {**cell, "checkpoints": checkpoints, "run_metrics": store.run_metrics(cell["id"])}
+        )
     tables = []
     for label in dict.fromkeys(c["agent_label"] for c in cell_entries):
         members = [c for c in cell_entries if c["agent_label"] == label]
         rows = []
         for algorithm in dict.fromkeys(c["algorithm"] for c in members):
             done = [c for c in members if c["algorithm"] == algorithm and c["status"] == "done"]
-            metrics = {col: _summary(_finite([c["run_metrics"].get(col) for c in done]), seed=len(rows))
-                       for col in columns}
-            rows.append({"algorithm": algorithm, "n": len(done), "seeds": [c["seed"] for c in done],
-                         "metrics": metrics,
-                         "pending": sum(c["status"] != "done" for c in members if c["algorithm"] == algorithm)})
+            metrics = {
+                col: _summary(_finite([c["run_metrics"].get(col) for c in done]), seed=len(rows))
+                for col in columns
+            }
+            rows.append(
+                {
+                    "algorithm": algorithm,
+                    "n": len(done),
+                    "seeds": [c["seed"] for c in done],
+                    "metrics": metrics,
+                    "pending": sum(c["status"] != "done" for c in members if c["algorithm"] == algorithm),
+                }
+            )
         performance_kind = _performance_kind(members)
         directions = {col: _DIRECTIONS.get(col, "higher") for col in columns}
         directions["performance"] = PERFORMANCE_DIRECTIONS.get(performance_kind, "higher")
-        tables.append({"agent": label, "agent_name": members[0]["agent"], "params": members[0]["agent_params"],
-                       "performance_kind": performance_kind, "columns": list(TABLE_COLUMNS),
-                       "extra_columns": list(EXTRA_COLUMNS), "directions": directions, "rows": rows,
-                       "comparisons": _comparisons(rows, TABLE_COLUMNS, test)})
+        tables.append(
+            {
+                "agent": label,
+                "agent_name": members[0]["agent"],
+                "params": members[0]["agent_params"],
+                "performance_kind": performance_kind,
+                "columns": list(TABLE_COLUMNS),
+                "extra_columns": list(EXTRA_COLUMNS),
+                "directions": directions,
+                "rows": rows,
+                "comparisons": _comparisons(rows, TABLE_COLUMNS, test),
+            }
+        )
     return {
-        "schema": REPORT_SCHEMA, "schema_version": REPORT_SCHEMA_VERSION,
+        "schema": REPORT_SCHEMA,
+        "schema_version": REPORT_SCHEMA_VERSION,
         "suite": {k: run["suite"].get(k) for k in ("suite", "profile", "seeds", "training", "evaluation")},
-        "provenance": run["provenance"], "test": test,
+        "provenance": run["provenance"],
+        "test": test,
         "units": {col: _UNITS.get(col, "") for col in columns},
-        "tables": tables, "cells": cell_entries,
+        "tables": tables,
+        "cells": cell_entries,
     }
 
 

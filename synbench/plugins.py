@@ -1,4 +1,4 @@
-"""The plugin manager: loads entry points of group ``synbench``, quarantines broken plugins, builds registries.
+"""The plugin manager: loads entry points of group ``synbench``, quarantines broken ones, builds registries.
 
 First-party plugins are declared as entry points too (pyproject.toml), so they take exactly the path a
 third-party plugin takes. Two environment variables choose what loads:
@@ -104,8 +104,10 @@ def _load_entry_points(pm: pluggy.PluginManager, statuses: dict[str, PluginStatu
         statuses[ep.name] = status
         if ep.name in block or (allow is not None and ep.name not in allow):
             status.status = "disabled"
-            status.error = "blocked by SYNBENCH_DISABLE_PLUGINS" if ep.name in block else (
-                "not in SYNBENCH_LOAD_PLUGINS"
+            status.error = (
+                "blocked by SYNBENCH_DISABLE_PLUGINS"
+                if ep.name in block
+                else ("not in SYNBENCH_LOAD_PLUGINS")
             )
             continue
         try:

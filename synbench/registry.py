@@ -82,7 +82,7 @@ class Registry(Generic[T]):
 def _protocol_members(protocol: type) -> list[str]:
     members = getattr(protocol, "__protocol_attrs__", None)
     if members is None:  # Python < 3.12
-        members = {
-            n for n in dir(protocol) if not n.startswith("_") and n not in ("register",)
-        } | set(getattr(protocol, "__annotations__", {}))
+        members = {n for n in dir(protocol) if not n.startswith("_") and n not in ("register",)} | set(
+            getattr(protocol, "__annotations__", {})
+        )
     return sorted(members)

@@ -56,9 +56,16 @@ class Progress:
         return self.elapsed * (self.total_checkpoints - self.done_checkpoints) / self.done_checkpoints
 
 
-def plan_run(suite_path: Path, *, profile: str | None = None, algorithms: list[str] | None = None,
-             seeds: int | None = None, out: Path | None = None, force: bool = False,
-             plugins: Plugins | None = None) -> RunPlan:
+def plan_run(
+    suite_path: Path,
+    *,
+    profile: str | None = None,
+    algorithms: list[str] | None = None,
+    seeds: int | None = None,
+    out: Path | None = None,
+    force: bool = False,
+    plugins: Plugins | None = None,
+) -> RunPlan:
     """Load, validate and expand a suite; decide which cells run (all with ``force``)."""
     plugins = plugins or load_plugins()
     suite = load_suite(suite_path, profile)
@@ -76,8 +83,15 @@ def plan_run(suite_path: Path, *, profile: str | None = None, algorithms: list[s
     return RunPlan(suite, cells, out, to_run, [c for c in cells if c.id in done])
 
 
-def execute(plan: RunPlan, *, workers: int = 1, executor: str = "local", plugins: Plugins | None = None,
-            on_progress: Callable[[Progress], None] | None = None, save_models: bool = True) -> list[CellOutcome]:
+def execute(
+    plan: RunPlan,
+    *,
+    workers: int = 1,
+    executor: str = "local",
+    plugins: Plugins | None = None,
+    on_progress: Callable[[Progress], None] | None = None,
+    save_models: bool = True,
+) -> list[CellOutcome]:
     """Run the plan's cells and return their outcomes (a failed cell never stops the others).
 
     Args:
@@ -101,11 +115,14 @@ def execute(plan: RunPlan, *, workers: int = 1, executor: str = "local", plugins
     outcomes: list[CellOutcome] = []
     worker = threading.Thread(
         target=lambda: outcomes.extend(plugins.executors.get(executor).map(run_cell_job, jobs, workers)),
-        daemon=True, name="synbench-cells")
+        daemon=True,
+        name="synbench-cells",
+    )
     started = time.perf_counter()
     worker.start()
-    total = sum(len(c.checkpoints) if plugins.algorithms.get(c.algorithm).needs_training else 1
-                for c in plan.to_run)
+    total = sum(
+        len(c.checkpoints) if plugins.algorithms.get(c.algorithm).needs_training else 1 for c in plan.to_run
+    )
     while worker.is_alive():
         worker.join(timeout=1.0)
         if on_progress is not None:
@@ -114,14 +131,16 @@ def execute(plan: RunPlan, *, workers: int = 1, executor: str = "local", plugins
     return outcomes
 
 
-def _progress(store: Store, cells: list[Cell], total: int, outcomes: list[CellOutcome],
-              elapsed: float) -> Progress:
+def _progress(
+    store: Store, cells: list[Cell], total: int, outcomes: list[CellOutcome], elapsed: float
+) -> Progress:
     ids = [c.id for c in cells]
     counts = dict.fromkeys(ids, 0)
     if ids:
         marks = ",".join("?" * len(ids))
         for cell_id, count in store.connection.execute(
-                f"SELECT cell_id, COUNT(*) FROM checkpoints WHERE cell_id IN ({marks}) GROUP BY cell_id", ids):
+            f"SELECT cell_id, COUNT(*) FROM checkpoints WHERE cell_id IN ({marks}) GROUP BY cell_id", ids
+        ):
             counts[cell_id] = count
     statuses = {c["id"]: c["status"] for c in store.cells(ids)}
     running = {cid: counts[cid] for cid in ids if statuses.get(cid) == "running"}

@@ -27,8 +27,10 @@ def performance_per_rollout(batch: RolloutBatch, agent: AgentInfo) -> np.ndarray
     if agent.performance == "distance":
         return energy.distance(batch.forward_velocity, batch.dt)
     if batch.task_error is None:
-        raise ValueError(f"agent '{agent.name}' declares performance '{agent.performance}' but its env "
-                         f"reports no 'task_error' signal")
+        raise ValueError(
+            f"agent '{agent.name}' declares performance '{agent.performance}' but its env "
+            f"reports no 'task_error' signal"
+        )
     return energy.rms_error(batch.task_error)
 
 
@@ -141,4 +143,12 @@ class EEIndex:
         return float(energy.ee_index(rms, work).mean())
 
 
-STANDARD_METRICS = (Performance(), Return(), Energy(), EnergyRef(), EnergyIndex(), PerformanceEnergy(), EEIndex())
+STANDARD_METRICS = (
+    Performance(),
+    Return(),
+    Energy(),
+    EnergyRef(),
+    EnergyIndex(),
+    PerformanceEnergy(),
+    EEIndex(),
+)

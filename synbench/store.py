@@ -203,8 +203,16 @@ class Store:
                 db.execute(
                     "INSERT OR IGNORE INTO cells (id, agent, agent_label, agent_params, algorithm, "
                     "hyperparameters, seed, spec_json, status) VALUES (?, ?, ?, ?, ?, ?, ?, ?, 'pending')",
-                    (cell["id"], cell["agent"], cell["agent_label"], json.dumps(cell["agent_params"]),
-                     cell["algorithm"], json.dumps(cell["hyperparameters"]), cell["seed"], json.dumps(cell)),
+                    (
+                        cell["id"],
+                        cell["agent"],
+                        cell["agent_label"],
+                        json.dumps(cell["agent_params"]),
+                        cell["algorithm"],
+                        json.dumps(cell["hyperparameters"]),
+                        cell["seed"],
+                        json.dumps(cell),
+                    ),
                 )
                 db.execute("INSERT INTO run_cells VALUES (?, ?, ?)", (run_id, cell["id"], position))
         payload = {"suite": dict(suite), "provenance": dict(provenance), "run_id": run_id}
@@ -218,8 +226,12 @@ class Store:
         ).fetchone()
         if row is None:
             raise StoreError(f"{self.root}: the store holds no run yet")
-        cells = [r[0] for r in self.connection.execute(
-            "SELECT cell_id FROM run_cells WHERE run_id = ? ORDER BY position", (row[0],))]
+        cells = [
+            r[0]
+            for r in self.connection.execute(
+                "SELECT cell_id FROM run_cells WHERE run_id = ? ORDER BY position", (row[0],)
+            )
+        ]
         return {"id": row[0], "suite": json.loads(row[1]), "provenance": json.loads(row[2]), "cells": cells}
 
     # ------------------------------------------------------------------------------------ cells
@@ -239,7 +251,9 @@ class Store:
                 db.execute(f"DELETE FROM {table} WHERE cell_id = ?", (cell_id,))
             db.execute(
                 "UPDATE cells SET status = 'running', started = ?, finished = NULL, error = NULL "
-                "WHERE id = ?", (time.time(), cell_id))
+                "WHERE id = ?",
+                (time.time(), cell_id),
+            )
         shutil.rmtree(self.cell_dir(cell_id), ignore_errors=True)
 
     def add_checkpoint(self, cell_id: str, record: CheckpointRecord) -> None:
@@ -248,8 +262,17 @@ class Store:
         with self.transaction() as db:
             db.execute(
                 "INSERT OR REPLACE INTO checkpoints VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (cell_id, record.step, start, length, int(record.flagged), record.flag_reason,
-                 record.rollout_file, record.model_file, record.eval_seconds),
+                (
+                    cell_id,
+                    record.step,
+                    start,
+                    length,
+                    int(record.flagged),
+                    record.flag_reason,
+                    record.rollout_file,
+                    record.model_file,
+                    record.eval_seconds,
+                ),
             )
             db.executemany(
                 "INSERT OR REPLACE INTO checkpoint_metrics VALUES (?, ?, ?, ?)",
@@ -257,8 +280,10 @@ class Store:
             )
             db.executemany(
                 "INSERT OR REPLACE INTO curves VALUES (?, ?, ?, ?)",
-                [(cell_id, record.step, kind, json.dumps([float(v) for v in values]))
-                 for kind, values in record.curves.items()],
+                [
+                    (cell_id, record.step, kind, json.dumps([float(v) for v in values]))
+                    for kind, values in record.curves.items()
+                ],
             )
 
     def finish_cell(
@@ -272,22 +297,40 @@ class Store:
             )
             db.execute(
                 "UPDATE cells SET status = 'done', finished = ?, train_seconds = ?, eval_seconds = ? "
-                "WHERE id = ?", (time.time(), train_seconds, eval_seconds, cell_id))
+                "WHERE id = ?",
+                (time.time(), train_seconds, eval_seconds, cell_id),
+            )
 
     def fail_cell(self, cell_id: str, error: str) -> None:
         """Mark a cell failed with the error text (a done cell is never overwritten)."""
         with self.transaction() as db:
-            db.execute("UPDATE cells SET status = 'failed', finished = ?, error = ? "
-                       "WHERE id = ? AND status != 'done'", (time.time(), error, cell_id))
+            db.execute(
+                "UPDATE cells SET status = 'failed', finished = ?, error = ? "
+                "WHERE id = ? AND status != 'done'",
+                (time.time(), error, cell_id),
+            )
 
     # ---------------------------------------------------------------------------------- reading
     def cells(self, cell_ids: list[str] | None = None) -> list[dict[str, Any]]:
         """Cell rows (as dicts), in the order of ``cell_ids`` (default: all, by id)."""
         rows = self.connection.execute(
             "SELECT id, agent, agent_label, agent_params, algorithm, hyperparameters, seed, status, "
-            "error, train_seconds, eval_seconds, spec_json FROM cells").fetchall()
-        keys = ("id", "agent", "agent_label", "agent_params", "algorithm", "hyperparameters", "seed",
-                "status", "error", "train_seconds", "eval_seconds", "spec")
+            "error, train_seconds, eval_seconds, spec_json FROM cells"
+        ).fetchall()
+        keys = (
+            "id",
+            "agent",
+            "agent_label",
+            "agent_params",
+            "algorithm",
+            "hyperparameters",
+            "seed",
+            "status",
+            "error",
+            "train_seconds",
+            "eval_seconds",
+            "spec",
+        )
         by_id = {}
         for row in rows:
             cell = dict(zip(keys, row, strict=True))
@@ -305,23 +348,39 @@ class Store:
         db = self.connection
         rows = db.execute(
             "SELECT step, window_start, window_length, flagged, flag_reason, rollout_file, model_file "
-            "FROM checkpoints WHERE cell_id = ? ORDER BY step", (cell_id,)).fetchall()
+            "FROM checkpoints WHERE cell_id = ? ORDER BY step",
+            (cell_id,),
+        ).fetchall()
         metrics: dict[int, dict[str, float | None]] = {}
         for step, name, value in db.execute(
-                "SELECT step, metric, value FROM checkpoint_metrics WHERE cell_id = ?", (cell_id,)):
+            "SELECT step, metric, value FROM checkpoint_metrics WHERE cell_id = ?", (cell_id,)
+        ):
             metrics.setdefault(step, {})[name] = value
         curves: dict[int, dict[str, list[float]]] = {}
         for step, kind, data in db.execute(
-                "SELECT step, kind, data_json FROM curves WHERE cell_id = ?", (cell_id,)):
+            "SELECT step, kind, data_json FROM curves WHERE cell_id = ?", (cell_id,)
+        ):
             curves.setdefault(step, {})[kind] = json.loads(data)
         return [
-            {"step": step, "window": None if start is None else [start, length], "flagged": bool(flagged),
-             "flag_reason": reason, "rollout_file": rollout, "model_file": model,
-             "metrics": dict(sorted(metrics.get(step, {}).items())), "curves": curves.get(step, {})}
+            {
+                "step": step,
+                "window": None if start is None else [start, length],
+                "flagged": bool(flagged),
+                "flag_reason": reason,
+                "rollout_file": rollout,
+                "model_file": model,
+                "metrics": dict(sorted(metrics.get(step, {}).items())),
+                "curves": curves.get(step, {}),
+            }
             for step, start, length, flagged, reason, rollout, model in rows
         ]
 
     def run_metrics(self, cell_id: str) -> dict[str, float | None]:
         """A finished cell's run-level metrics."""
-        return dict(sorted(self.connection.execute(
-            "SELECT metric, value FROM run_metrics WHERE cell_id = ?", (cell_id,)).fetchall()))
+        return dict(
+            sorted(
+                self.connection.execute(
+                    "SELECT metric, value FROM run_metrics WHERE cell_id = ?", (cell_id,)
+                ).fetchall()
+            )
+        )

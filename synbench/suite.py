@@ -195,8 +195,9 @@ def read_toml(path: Path) -> dict[str, Any]:
     """Read a TOML file, with errors naming the file and the line."""
     path = Path(path)
     if not path.is_file():
-        raise SuiteError(f"{path}: no such suite file. Standard suites live in suites/ "
-                         f"(e.g. suites/locomotion.toml).")
+        raise SuiteError(
+            f"{path}: no such suite file. Standard suites live in suites/ (e.g. suites/locomotion.toml)."
+        )
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:

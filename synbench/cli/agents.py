@@ -22,15 +22,21 @@ def describe_agents() -> list[dict[str, Any]]:
         agent = registration.obj
         specs = agent.parameters()
         info = agent.info(resolve_parameters(specs, {}, f"agent '{agent.name}'"))
-        described.append({
-            "name": agent.name, "plugin": registration.plugin, "description": agent.description,
-            "parameters": [{**asdict(p), "valid": p.valid_values()} for p in specs],
-            "defaults": asdict(info),
-        })
+        described.append(
+            {
+                "name": agent.name,
+                "plugin": registration.plugin,
+                "description": agent.description,
+                "parameters": [{**asdict(p), "valid": p.valid_values()} for p in specs],
+                "defaults": asdict(info),
+            }
+        )
     return described
 
 
-def agents_command(as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table.")) -> None:
+def agents_command(
+    as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
+) -> None:
     """List agents: parameters with valid values, actuators, dt, performance measure and window."""
     described = describe_agents()
     if as_json:
@@ -43,8 +49,14 @@ def agents_command(as_json: bool = typer.Option(False, "--json", help="Print JSO
         info = entry["defaults"]
         params = "\n".join(f"{p['name']} = {p['default']!r} ({p['valid']})" for p in entry["parameters"])
         window = {k: v for k, v in info["window"].items() if v is not None}
-        table.add_row(entry["name"], params or "-", ", ".join(info["actuator_names"]), f"{info['dt']:g} s",
-                      info["performance"], ", ".join(f"{k}={v}" for k, v in window.items()))
+        table.add_row(
+            entry["name"],
+            params or "-",
+            ", ".join(info["actuator_names"]),
+            f"{info['dt']:g} s",
+            info["performance"],
+            ", ".join(f"{k}={v}" for k, v in window.items()),
+        )
     Console().print(table)
 
 

@@ -40,24 +40,40 @@ def run(
 
     plugins = load_plugins()
     plugins.reporters.get(report_format)
-    plan = plan_run(suite, profile=profile, algorithms=algo or None, seeds=seeds, out=out, force=force,
-                    plugins=plugins)
+    plan = plan_run(
+        suite, profile=profile, algorithms=algo or None, seeds=seeds, out=out, force=force, plugins=plugins
+    )
     console = Console(stderr=True, quiet=quiet)
-    console.print(f"[bold]{plan.suite.suite.name}[/] ({plan.suite.profile or 'no profile'}): "
-                  f"{len(plan.cells)} cells, {len(plan.skipped)} already done, {len(plan.to_run)} to run "
-                  f"→ {plan.out}", highlight=False)
+    console.print(
+        f"[bold]{plan.suite.suite.name}[/] ({plan.suite.profile or 'no profile'}): "
+        f"{len(plan.cells)} cells, {len(plan.skipped)} already done, {len(plan.to_run)} to run "
+        f"→ {plan.out}",
+        highlight=False,
+    )
     outcomes = []
     if plan.to_run:
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                      TextColumn("checkpoints"), TimeElapsedColumn(), TextColumn("{task.fields[eta]}"),
-                      console=console, transient=False, disable=quiet) as bar:
+        with Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("checkpoints"),
+            TimeElapsedColumn(),
+            TextColumn("{task.fields[eta]}"),
+            console=console,
+            transient=False,
+            disable=quiet,
+        ) as bar:
             task = bar.add_task("training", total=None, eta="ETA --")
 
             def show(p: RunProgress) -> None:
                 running = ", ".join(f"{cid} @ {n}" for cid, n in p.running.items()) or "starting"
-                bar.update(task, completed=p.done_checkpoints, total=p.total_checkpoints,
-                           description=f"[{len(p.finished)}/{len(plan.to_run)} cells] {running}",
-                           eta=_format_eta(p.eta))
+                bar.update(
+                    task,
+                    completed=p.done_checkpoints,
+                    total=p.total_checkpoints,
+                    description=f"[{len(p.finished)}/{len(plan.to_run)} cells] {running}",
+                    eta=_format_eta(p.eta),
+                )
 
             outcomes = execute(plan, workers=workers, plugins=plugins, on_progress=show)
     failed = [o for o in outcomes if o.status != "done"]
@@ -66,8 +82,10 @@ def run(
     if not quiet:
         render_report(plan.out, report_format)
     if failed:
-        raise SynbenchError(f"{len(failed)} of {len(outcomes)} cells failed (details above and in the store); "
-                            f"finished cells are kept, re-run the same command to retry the others")
+        raise SynbenchError(
+            f"{len(failed)} of {len(outcomes)} cells failed (details above and in the store); "
+            f"finished cells are kept, re-run the same command to retry the others"
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -23,9 +23,12 @@ def validate(
     for name in profile or [None, *base.profiles]:
         resolved = load_suite(suite, name)
         cells = expand_cells(resolved, plugins)
-        console.print(f"{suite} [{name or 'no profile'}]: ok, {len(cells)} cells, "
-                      f"{resolved.training.steps} steps, {len(resolved.training.schedule())} checkpoints",
-                      highlight=False, markup=False)
+        console.print(
+            f"{suite} [{name or 'no profile'}]: ok, {len(cells)} cells, "
+            f"{resolved.training.steps} steps, {len(resolved.training.schedule())} checkpoints",
+            highlight=False,
+            markup=False,
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -161,8 +161,9 @@ def distance_window(vx: np.ndarray, dt: float, start: int, distance: float) -> t
     if not (np.isfinite(distance) and distance > 0):
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
     if not 0 <= start <= n_steps - 2:
-        raise ValueError(f"start must be between 0 and steps − 2 = {n_steps - 2} for vx of shape "
-                         f"{vx.shape}, got {start}")
+        raise ValueError(
+            f"start must be between 0 and steps − 2 = {n_steps - 2} for vx of shape {vx.shape}, got {start}"
+        )
     cap = n_steps - start - 1
     travelled = np.cumsum(vx[start : start + cap] * dt)
     reached = np.flatnonzero(travelled >= distance)

@@ -1,0 +1,46 @@
+"""synbench_mujoco: the thesis's robots and tasks on MuJoCo, as synbench agents and Gymnasium ids.
+
+Loaded by synbench through the entry point ``mujoco = "synbench_mujoco"`` (group ``synbench``), exactly as a
+third-party plugin would be. Importing this package is cheap: it registers the Gymnasium ids (lazy entry
+points: no robot module, no ``mujoco`` import and no model is built) and defines the hook. The robot
+modules are imported when synbench asks for the agents.
+
+Layout, for the robots to come (FullCheetah, Arm2D, Arm3D, Ant, DOF variants, squat):
+
+- ``model``: :func:`~synbench_mujoco.model.asset_path` (the one place that finds the shipped XML files)
+  and the :class:`mujoco.MjSpec` edits that derive variants (``load_spec``, ``scale_mass``);
+- ``env``: :class:`~synbench_mujoco.env.MujocoRobotEnv`, the base env (substep loop, exact work, signals);
+- ``agent``: :class:`~synbench_mujoco.agent.MujocoAgent`, the base agent (parameters, validation, ids);
+- one module per robot: ``halfcheetah``.
+"""
+
+from __future__ import annotations
+
+from synbench import hookimpl
+
+__all__ = ["GYMNASIUM_IDS", "register_agents", "register_gymnasium_ids"]
+
+GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
+    "synbench/HalfCheetah-v0": ("synbench_mujoco.halfcheetah:make_gymnasium_env", 1000),
+}
+"""Gymnasium id → (entry point, ``max_episode_steps``) for every env this plugin registers."""
+
+
+def register_gymnasium_ids() -> None:
+    """Register :data:`GYMNASIUM_IDS` with Gymnasium; ids that are already registered are left alone."""
+    import gymnasium
+
+    for env_id, (entry_point, max_episode_steps) in GYMNASIUM_IDS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+
+
+@hookimpl
+def register_agents(register) -> None:
+    """Register the plugin's agents (imports the robot modules, hence ``mujoco``)."""
+    from synbench_mujoco.halfcheetah import HALFCHEETAH
+
+    register(HALFCHEETAH)
+
+
+register_gymnasium_ids()

@@ -1,0 +1,5 @@
+"""``python -m synbench`` runs the CLI."""
+
+from synbench.cli import main
+
+main()
