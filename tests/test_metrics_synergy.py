@@ -109,6 +109,11 @@ def test_distance_window_on_constant_speed():
     assert synergy.distance_window(np.full(1000, 3.0), 0.05, 200, 25.0) == (200, 167)
 
 
+def test_distance_window_is_not_lengthened_by_rounding():
+    # 0.1 m per step sums to 4.999999999999998 after 50 steps in floating point
+    assert synergy.distance_window(np.full(300, 2.0), 0.05, 20, 5.0) == (20, 50)
+
+
 def test_distance_window_is_capped_for_a_slow_policy():
     assert synergy.distance_window(np.full(1000, 0.01), 0.05, 200, 25.0) == (200, 799)
 

@@ -224,7 +224,8 @@ def test_signals_present_finite_and_shaped_every_step(env):
         np.testing.assert_array_equal(signals["ctrl"], action)
         np.testing.assert_array_equal(signals["qpos"], env.data.qpos[3:])
         np.testing.assert_array_equal(signals["actuator_velocity"], env.data.qvel[3:])
-        assert signals["forward_velocity"] == observation[8] == env.data.qvel[0]
+        # the step's mean velocity, so that Σ v·dt is exactly the distance travelled
+        assert signals["forward_velocity"] == info["x_velocity"]
         for key in ("ctrl", "actuator_force", "actuator_velocity", "qpos"):  # copies, not views
             assert not np.shares_memory(signals[key], env.data.qpos)
             assert not np.shares_memory(signals[key], env.data.qvel)
@@ -304,7 +305,8 @@ def test_observation_and_reset_noise(env):
     assert observation.shape == (17,) and observation.dtype == np.float64
     assert env.observation_space.shape == (17,)
     np.testing.assert_array_equal(observation, np.concatenate((env.data.qpos[1:], env.data.qvel)))
-    assert info == {"x_position": env.data.qpos[0]}
+    assert info["x_position"] == env.data.qpos[0]
+    np.testing.assert_array_equal(info[SIGNALS_KEY]["qpos"], env.data.qpos[3:9])
     assert np.all(np.abs(env.data.qpos - env.init_qpos) <= 0.1)
     rng = np.random.default_rng(7)  # Gymnasium seeds np_random with PCG64(seed), as default_rng
     np.testing.assert_array_equal(env.data.qpos, env.init_qpos + rng.uniform(-0.1, 0.1, 9))

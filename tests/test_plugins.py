@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from conftest import make_plugin_dist, run_cli
+
 from synbench import hookimpl
 from synbench.errors import PluginError, UnknownNameError
 from synbench.plugins import create_plugin_manager

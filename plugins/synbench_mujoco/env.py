@@ -192,13 +192,17 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             options: unused.
 
         Returns:
-            The first observation and ``{"x_position": x}`` (m) for robots with a forward joint.
+            The first observation and an info dict with the actuated joint angles at reset under
+            :data:`synbench.api.SIGNALS_KEY` (``{"qpos": (J,)}``, rad) and, for robots with a forward
+            joint, ``"x_position"`` (m).
         """
         super().reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         self._reset_state()
         mujoco.mj_forward(self.model, self.data)
-        info = {} if self._forward_qpos is None else {"x_position": float(self._qpos[self._forward_qpos])}
+        info: dict[str, Any] = {SIGNALS_KEY: {"qpos": self._qpos[self._actuated_qpos]}}
+        if self._forward_qpos is not None:
+            info["x_position"] = float(self._qpos[self._forward_qpos])
         return self._get_obs(), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -242,7 +246,8 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         else:
             x_after = qpos[self._forward_qpos]
             x_velocity = (x_after - x_before) / self._dt
-            forward_velocity = qvel[self._forward_dof]
+            # The step's mean forward velocity, so that Σ v·dt is exactly the distance travelled.
+            forward_velocity = x_velocity
         signals = {
             "ctrl": np.minimum(np.maximum(ctrl, self._ctrl_low), self._ctrl_high),  # as MuJoCo clamps it
             "actuator_force": self._gear * data_force,

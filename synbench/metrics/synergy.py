@@ -166,7 +166,8 @@ def distance_window(vx: np.ndarray, dt: float, start: int, distance: float) -> t
         )
     cap = n_steps - start - 1
     travelled = np.cumsum(vx[start : start + cap] * dt)
-    reached = np.flatnonzero(travelled >= distance)
+    # a relative tolerance so that e.g. 50 steps of 0.1 m reach 5 m despite rounding in the sum
+    reached = np.flatnonzero(travelled >= distance * (1.0 - 1e-9))
     length = int(reached[0]) + 1 if reached.size else cap
     return start, length
 

@@ -1,0 +1,123 @@
+"""Bad input through the CLI: one clear message (file, key path, what is valid), exit code 2, no traceback."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import REPO, make_plugin_dist, run_cli
+
+DISCRETE_PLUGIN = '''
+import gymnasium
+from synbench import hookimpl
+from synbench.testing import FakeAgent
+
+
+class DiscreteAgent(FakeAgent):
+    name = "discrete"
+    description = "an agent with a discrete action space"
+
+    def make_env(self, params):
+        env = super().make_env(params)
+        env.action_space = gymnasium.spaces.Discrete(3)
+        return env
+
+
+@hookimpl
+def register_agents(register):
+    register(DiscreteAgent())
+'''
+
+BASE = """
+[suite]
+name = "bad"
+[[agents]]
+name = "{agent}"
+{params}
+[algorithms.{algo}]
+[training]
+steps = {steps}
+"""
+
+
+def suite_file(tmp_path: Path, agent="halfcheetah", algo="sac", steps=1000, params="", text=None) -> Path:
+    path = tmp_path / "suite.toml"
+    path.write_text(text if text is not None else BASE.format(agent=agent, algo=algo, steps=steps, params=params))
+    return path
+
+
+def assert_user_error(result, *fragments: str) -> None:
+    output = result.stdout + result.stderr
+    assert result.returncode == 2, output
+    assert "Traceback" not in output, output
+    for fragment in fragments:
+        assert fragment in output, (fragment, output)
+
+
+@pytest.mark.parametrize("command", ["validate", "run"])
+def test_missing_file(command, tmp_path):
+    assert_user_error(run_cli(command, str(tmp_path / "missing.toml")), "missing.toml: no such suite file")
+
+
+def test_toml_syntax_error_names_the_line(tmp_path):
+    path = suite_file(tmp_path, text='[suite]\nname = "x"\nsteps = = 3\n')
+    assert_user_error(run_cli("validate", str(path)), "suite.toml: TOML syntax error", "line 3")
+
+
+def test_unknown_key_and_wrong_type(tmp_path):
+    path = suite_file(tmp_path, text=BASE.format(agent="halfcheetah", algo="sac", steps=10, params="") + "bogus = 1\n")
+    assert_user_error(run_cli("validate", str(path)), "suite.toml: training.bogus: unknown key")
+    path = suite_file(tmp_path, steps='"ten"')
+    assert_user_error(run_cli("validate", str(path)), "training.steps: Input should be a valid integer")
+
+
+@pytest.mark.parametrize("steps", [0, -100])
+def test_non_positive_budget(tmp_path, steps):
+    assert_user_error(run_cli("run", str(suite_file(tmp_path, steps=steps))),
+                      "training.steps: Input should be greater than 0")
+
+
+def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):
+    assert_user_error(run_cli("validate", str(suite_file(tmp_path, algo="sca"))),
+                      "Unknown algorithm 'sca'. Did you mean 'sac'?", "td3")
+    assert_user_error(run_cli("validate", str(suite_file(tmp_path, agent="halfchetah"))),
+                      "Unknown agent 'halfchetah'. Did you mean 'halfcheetah'?")
+    assert_user_error(run_cli("run", str(REPO / "suites" / "locomotion.toml"), "--algo", "tdd3", "--quiet"),
+                      "Did you mean 'td3'?")
+
+
+def test_invalid_agent_parameter_lists_valid_values(tmp_path):
+    path = suite_file(tmp_path, params="params = { mass_scale = 0 }")
+    assert_user_error(run_cli("validate", str(path)), "agents[0]", "mass_scale", "> 0")
+    path = suite_file(tmp_path, params="params = { mas_scale = 2 }")
+    assert_user_error(run_cli("validate", str(path)), "unknown parameter 'mas_scale'", "mass_scale")
+
+
+def test_algorithm_that_cannot_drive_the_action_space(tmp_path):
+    site = make_plugin_dist(tmp_path / "site", "synbench-discrete", {"synbench_discrete": DISCRETE_PLUGIN},
+                            {"discrete": "synbench_discrete"})
+    path = suite_file(tmp_path, agent="discrete")
+    assert_user_error(run_cli("validate", str(path), pythonpath=site),
+                      "algorithm 'sac' cannot drive this agent", "Discrete")
+
+
+def test_unknown_profile_and_reporter(tmp_path):
+    suite = str(REPO / "suites" / "locomotion.toml")
+    assert_user_error(run_cli("run", suite, "--profile", "smok"), "unknown profile 'smok'. Did you mean 'smoke'?")
+    assert_user_error(run_cli("run", suite, "--profile", "smoke", "--format", "htm"), "Unknown reporter 'htm'")
+
+
+def test_report_of_a_directory_that_is_no_store(tmp_path):
+    assert_user_error(run_cli("report", str(tmp_path)), "not a synbench results directory")
+
+
+def test_usage_errors_keep_clicks_exit_code_2():
+    result = run_cli("run")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+
+
+def test_version_and_help():
+    assert run_cli("--version").stdout.startswith("synbench ")
+    help_text = run_cli("--help").stdout
+    for command in ("run", "validate", "report", "plugins", "agents"):
+        assert command in help_text

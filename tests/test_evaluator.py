@@ -1,0 +1,131 @@
+"""The evaluator and runner on the fake agent/algorithm: exact numbers, schedules, resume, store contents."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from conftest import REPO
+
+from synbench.evaluator import analyse_synergy, run_level_metrics
+from synbench.leaderboard import build_report
+from synbench.plugins import load_plugins
+from synbench.rollout import RolloutBatch
+from synbench.runner import execute, plan_run
+from synbench.store import Store
+
+FAKE_SUITE = REPO / "tests" / "suites" / "fake.toml"
+
+
+@pytest.fixture
+def fake_plugins(fake_plugin_path, on_sys_path):
+    on_sys_path(fake_plugin_path)
+    return load_plugins(refresh=True)
+
+
+def test_expansion_gives_stable_ids_per_agent_config_algorithm_and_seed(fake_plugins, tmp_path):
+    plan = plan_run(FAKE_SUITE, out=tmp_path)
+    labels = [(c.agent_label, c.seed) for c in plan.cells]
+    assert labels == [("F3", 0), ("F3", 1), ("fake(joints=2)", 0), ("fake(joints=2)", 1),
+                      ("fake(joints=4)", 0), ("fake(joints=4)", 1)]
+    assert [c.id for c in plan.cells] == [c.id for c in plan_run(FAKE_SUITE, out=tmp_path).cells]
+    assert len({c.id for c in plan.cells}) == 6
+    assert plan.cells[0].checkpoints == (100, 200, 300)
+
+
+def test_a_run_stores_every_checkpoint_with_exact_synergy_and_energy(fake_plugins, tmp_path):
+    plan = plan_run(FAKE_SUITE, out=tmp_path)
+    outcomes = execute(plan, plugins=fake_plugins)
+    assert [o.status for o in outcomes] == ["done"] * 6
+    store = Store.open(tmp_path)
+    for cell in plan.cells:
+        checkpoints = store.checkpoints(cell.id)
+        assert [c["step"] for c in checkpoints] == [100, 200, 300]
+        for checkpoint in checkpoints:
+            metrics = checkpoint["metrics"]
+            assert metrics["sa"] == pytest.approx(2.0)  # rank-one actions: R² = 1 for k = 1..3 -> area 2
+            np.testing.assert_allclose(checkpoint["curves"]["spatiotemporal_r2"], 1.0, atol=1e-9)
+            # 1 m/s (± 1 % noise) for 80 steps of 0.05 s
+            assert metrics["performance"] == pytest.approx(4.0, rel=0.01)
+            batch = RolloutBatch.load(tmp_path / checkpoint["rollout_file"])
+            assert batch.ctrl.shape == (4, 80, cell.agent_params["joints"])
+            work = 10.0 * np.sum(batch.ctrl**2, axis=(1, 2)) * 0.05  # gear 10: |10 a · a| dt
+            assert metrics["energy"] == pytest.approx(work.mean())
+            assert checkpoint["window"][0] == 5
+            assert 38 <= checkpoint["window"][1] <= 42  # 2 m at ~0.05 m per step
+        energies = [c["metrics"]["energy"] for c in checkpoints]
+        assert energies == sorted(energies)  # the scripted policies grow with training
+        finals = store.run_metrics(cell.id)
+        assert finals["fsa"] == pytest.approx(2.0) and finals["sea"] == pytest.approx(0.0, abs=1e-9)
+        assert finals["energy"] == pytest.approx(energies[-1])
+    store.close()
+
+
+def test_rerun_skips_finished_cells_and_force_recomputes(fake_plugins, tmp_path):
+    execute(plan_run(FAKE_SUITE, out=tmp_path), plugins=fake_plugins)
+    again = plan_run(FAKE_SUITE, out=tmp_path)
+    assert again.to_run == [] and len(again.skipped) == 6
+    assert execute(again, plugins=fake_plugins) == []
+    forced = plan_run(FAKE_SUITE, out=tmp_path, force=True)
+    assert len(forced.to_run) == 6
+
+
+def test_report_json_holds_tables_cells_and_provenance(fake_plugins, tmp_path):
+    execute(plan_run(FAKE_SUITE, out=tmp_path, seeds=3), plugins=fake_plugins)
+    store = Store.open(tmp_path)
+    report = build_report(store)
+    json.dumps(report)  # serialisable
+    assert report["schema"] == "synbench.report" and report["schema_version"] == 1
+    assert [t["agent"] for t in report["tables"]] == ["F3", "fake(joints=2)", "fake(joints=4)"]
+    row = report["tables"][0]["rows"][0]
+    assert row["algorithm"] == "fake-algo" and row["n"] == 3 and row["seeds"] == [0, 1, 2]
+    assert row["metrics"]["fsa"]["mean"] == pytest.approx(2.0)
+    assert report["provenance"]["packages"]["numpy"] == np.__version__
+    assert report["provenance"]["plugins"]["fakes"] == "0.1"
+    assert len(report["cells"]) == 9 and len(report["cells"][0]["checkpoints"]) == 3
+
+
+def make_batch(vx: float, signal: np.ndarray) -> RolloutBatch:
+    rollouts, steps, joints = signal.shape
+    zeros = np.zeros_like(signal)
+    return RolloutBatch(action=signal, ctrl=signal, actuator_force=zeros, actuator_velocity=zeros,
+                        work=np.zeros((rollouts, steps)), qpos=np.zeros((rollouts, steps + 1, joints)),
+                        forward_velocity=np.full((rollouts, steps), vx), reward=np.zeros((rollouts, steps)),
+                        dt=0.05)
+
+
+def settings(**overrides):
+    from synbench.api import EvaluationSettings, WindowSpec
+
+    base = dict(rollouts=4, steps=200, components=3, variant="reference", rule="simpson", signal="ctrl",
+                align="peak", window=WindowSpec("distance", start=20, distance=5.0), static_distance=1.0,
+                static_signal_std=0.01, exclude_flagged=False)
+    return EvaluationSettings(**{**base, **overrides})
+
+
+def test_near_static_checkpoints_are_flagged():
+    from synbench.testing import FakeAgent
+
+    info = FakeAgent().info({"joints": 3})
+    rng = np.random.default_rng(0)
+    moving = analyse_synergy(make_batch(2.0, rng.normal(size=(4, 200, 3))), info, settings())
+    assert moving.flag_reason is None and moving.window == (20, 50)
+    static = analyse_synergy(make_batch(0.0001, rng.normal(size=(4, 200, 3))), info, settings())
+    assert "travelled" in static.flag_reason and static.window == (20, 179)
+    flat = analyse_synergy(make_batch(2.0, 1e-4 * rng.normal(size=(4, 200, 3))), info, settings())
+    assert "signal std" in flat.flag_reason
+
+
+def test_flagged_checkpoints_can_be_excluded_from_run_level_metrics():
+    checkpoints = [
+        {"flagged": True, "metrics": {"sa": 7.79, "performance": 0.001}},
+        {"flagged": False, "metrics": {"sa": 2.66, "performance": 4.0}},
+        {"flagged": False, "metrics": {"sa": 3.21, "performance": 106.0}},
+    ]
+    kept = run_level_metrics(checkpoints, exclude_flagged=False)
+    assert kept["dsa"] == pytest.approx(3.21 - 7.79) and kept["sea"] == pytest.approx(7.79 - 2.66)
+    excluded = run_level_metrics(checkpoints, exclude_flagged=True)
+    assert excluded["dsa"] == pytest.approx(3.21 - 2.66) and excluded["sea"] == pytest.approx(0.55)
+    assert excluded["fsa"] == pytest.approx(3.21) and excluded["performance"] == 106.0
+    assert excluded["flagged_checkpoints"] == 1.0

@@ -1,0 +1,98 @@
+"""Suite files: structure, profiles, schedules and the error messages for bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+from synbench.errors import SuiteError
+from synbench.suite import Training, load_suite, parse_suite
+
+MINIMAL = {
+    "suite": {"name": "t"},
+    "agents": [{"name": "halfcheetah"}],
+    "algorithms": {"sac": {}},
+    "training": {"steps": 3000},
+}
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "suite.toml"
+    path.write_text(text)
+    return path
+
+
+def test_standard_suite_profiles_resolve():
+    suite = load_suite(REPO / "suites" / "locomotion.toml", "paper")
+    assert suite.training.steps == 3_000_000 and len(suite.training.schedule()) == 30
+    assert suite.seed_list() == list(range(15))
+    smoke = load_suite(REPO / "suites" / "locomotion.toml", "smoke")
+    assert smoke.training.schedule() == (500, 1000, 1500, 2000)
+    assert smoke.algorithms["td3"].hyperparameters["learning_starts"] == 500
+    assert smoke.evaluation.window.start == 50 and smoke.evaluation.rollouts == 5
+
+
+def test_default_schedule_starts_at_one_thirtieth_of_the_budget():
+    schedule = Training(steps=3_000_000).schedule()
+    assert schedule[0] == 100_000 and schedule[-1] == 3_000_000 and len(schedule) == 30
+    assert Training(steps=1000, checkpoint_every=300).schedule() == (300, 600, 900, 1000)
+
+
+def test_missing_file():
+    with pytest.raises(SuiteError, match=r"nope\.toml: no such suite file"):
+        load_suite(Path("nope.toml"))
+
+
+def test_syntax_error_names_the_line(tmp_path):
+    path = write(tmp_path, '[suite]\nname = "x"\n[training\nsteps = 1\n')
+    with pytest.raises(SuiteError, match=r"suite\.toml: TOML syntax error: .*line 3"):
+        load_suite(path)
+
+
+def test_unknown_key_names_the_key_path():
+    raw = {**MINIMAL, "training": {"steps": 10, "stpes": 3}}
+    with pytest.raises(SuiteError, match=r"s\.toml: training\.stpes: unknown key"):
+        parse_suite(raw, "s.toml")
+    raw = {**MINIMAL, "agents": [{"name": "halfcheetah", "parms": {}}]}
+    with pytest.raises(SuiteError, match=r"agents\[0\]\.parms: unknown key"):
+        parse_suite(raw, "s.toml")
+
+
+def test_wrong_type_and_non_positive_budget():
+    with pytest.raises(SuiteError, match=r"training\.steps: Input should be a valid integer.*'many'"):
+        parse_suite({**MINIMAL, "training": {"steps": "many"}}, "s.toml")
+    for bad in (0, -5):
+        with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than 0"):
+            parse_suite({**MINIMAL, "training": {"steps": bad}}, "s.toml")
+    with pytest.raises(SuiteError, match=r"evaluation\.rollouts: Input should be greater than or equal to 2"):
+        parse_suite({**MINIMAL, "evaluation": {"rollouts": 1}}, "s.toml")
+
+
+def test_missing_required_key():
+    raw = {k: v for k, v in MINIMAL.items() if k != "training"}
+    with pytest.raises(SuiteError, match=r"s\.toml: training: required key is missing"):
+        parse_suite(raw, "s.toml")
+
+
+def test_profiles_override_and_unknown_profiles_are_named():
+    raw = {**MINIMAL, "profiles": {"smoke": {"training": {"steps": 10}, "seeds": 1}}}
+    suite = parse_suite(raw, "s.toml", "smoke")
+    assert (suite.training.steps, suite.seed_list(), suite.profile) == (10, [0], "smoke")
+    with pytest.raises(SuiteError, match=r"unknown profile 'smok'\. Did you mean 'smoke'\?"):
+        parse_suite(raw, "s.toml", "smok")
+    bad = {**MINIMAL, "profiles": {"smoke": {"trainin": {}}}}
+    with pytest.raises(SuiteError, match=r"profiles\.smoke\.trainin: unknown key"):
+        parse_suite(bad, "s.toml", "smoke")
+    bad = {**MINIMAL, "profiles": {"smoke": {"training": {"steps": 0}}}}
+    with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than 0"):
+        parse_suite(bad, "s.toml", "smoke")
+
+
+def test_schedule_conflicts_and_seeds():
+    with pytest.raises(SuiteError, match="either 'checkpoints' or 'checkpoint_every'"):
+        parse_suite({**MINIMAL, "training": {"steps": 10, "checkpoints": 2, "checkpoint_every": 5}}, "s")
+    with pytest.raises(SuiteError, match="seeds: .*positive count"):
+        parse_suite({**MINIMAL, "seeds": 0}, "s")
+    assert parse_suite({**MINIMAL, "seeds": [7798, 4973]}, "s").seed_list() == [7798, 4973]
