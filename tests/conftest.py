@@ -14,7 +14,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SYNBENCH = [sys.executable, "-m", "synbench"]
 
-FAKE_PLUGIN = '''
+FAKE_PLUGIN = """
 from synbench import hookimpl
 from synbench.testing import FakeAgent, FakeAlgorithm
 
@@ -27,10 +27,12 @@ def register_agents(register):
 @hookimpl
 def register_algorithms(register):
     register(FakeAlgorithm())
-'''
+"""
 
 
-def make_plugin_dist(root: Path, dist_name: str, modules: dict[str, str], entry_points: dict[str, str]) -> Path:
+def make_plugin_dist(
+    root: Path, dist_name: str, modules: dict[str, str], entry_points: dict[str, str]
+) -> Path:
     """Write a minimal installed distribution (modules + .dist-info with entry points) under ``root``.
 
     Put ``root`` on sys.path (or PYTHONPATH) and importlib.metadata finds its ``synbench`` entry points.
@@ -49,8 +51,9 @@ def make_plugin_dist(root: Path, dist_name: str, modules: dict[str, str], entry_
 @pytest.fixture
 def fake_plugin_path(tmp_path: Path) -> Path:
     """A directory holding an installed test plugin 'fakes' that registers FakeAgent and FakeAlgorithm."""
-    return make_plugin_dist(tmp_path / "site", "synbench-fakes", {"synbench_fakes": FAKE_PLUGIN},
-                            {"fakes": "synbench_fakes"})
+    return make_plugin_dist(
+        tmp_path / "site", "synbench-fakes", {"synbench_fakes": FAKE_PLUGIN}, {"fakes": "synbench_fakes"}
+    )
 
 
 @pytest.fixture
@@ -67,12 +70,24 @@ def on_sys_path(monkeypatch: pytest.MonkeyPatch):
     plugins._CACHED = None
 
 
-def run_cli(*args: str, pythonpath: Path | None = None, env: dict[str, str] | None = None,
-            cwd: Path | None = None, timeout: float = 600) -> subprocess.CompletedProcess[str]:
+def run_cli(
+    *args: str,
+    pythonpath: Path | None = None,
+    env: dict[str, str] | None = None,
+    cwd: Path | None = None,
+    timeout: float = 600,
+) -> subprocess.CompletedProcess[str]:
     """Run ``python -m synbench ARGS`` in a subprocess and capture its output."""
     full_env = {**os.environ, **(env or {})}
     if pythonpath is not None:
         full_env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(pythonpath), full_env.get("PYTHONPATH")]))
     full_env.setdefault("COLUMNS", "200")
-    return subprocess.run([*SYNBENCH, *args], capture_output=True, text=True, env=full_env,
-                          cwd=cwd or REPO, timeout=timeout, check=False)
+    return subprocess.run(
+        [*SYNBENCH, *args],
+        capture_output=True,
+        text=True,
+        env=full_env,
+        cwd=cwd or REPO,
+        timeout=timeout,
+        check=False,
+    )

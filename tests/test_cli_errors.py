@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 from conftest import REPO, make_plugin_dist, run_cli
 
-DISCRETE_PLUGIN = '''
+DISCRETE_PLUGIN = """
 import gymnasium
 from synbench import hookimpl
 from synbench.testing import FakeAgent
@@ -26,7 +26,7 @@ class DiscreteAgent(FakeAgent):
 @hookimpl
 def register_agents(register):
     register(DiscreteAgent())
-'''
+"""
 
 BASE = """
 [suite]
@@ -42,7 +42,9 @@ steps = {steps}
 
 def suite_file(tmp_path: Path, agent="halfcheetah", algo="sac", steps=1000, params="", text=None) -> Path:
     path = tmp_path / "suite.toml"
-    path.write_text(text if text is not None else BASE.format(agent=agent, algo=algo, steps=steps, params=params))
+    path.write_text(
+        text if text is not None else BASE.format(agent=agent, algo=algo, steps=steps, params=params)
+    )
     return path
 
 
@@ -65,7 +67,9 @@ def test_toml_syntax_error_names_the_line(tmp_path):
 
 
 def test_unknown_key_and_wrong_type(tmp_path):
-    path = suite_file(tmp_path, text=BASE.format(agent="halfcheetah", algo="sac", steps=10, params="") + "bogus = 1\n")
+    path = suite_file(
+        tmp_path, text=BASE.format(agent="halfcheetah", algo="sac", steps=10, params="") + "bogus = 1\n"
+    )
     assert_user_error(run_cli("validate", str(path)), "suite.toml: training.bogus: unknown key")
     path = suite_file(tmp_path, steps='"ten"')
     assert_user_error(run_cli("validate", str(path)), "training.steps: Input should be a valid integer")
@@ -73,17 +77,26 @@ def test_unknown_key_and_wrong_type(tmp_path):
 
 @pytest.mark.parametrize("steps", [0, -100])
 def test_non_positive_budget(tmp_path, steps):
-    assert_user_error(run_cli("run", str(suite_file(tmp_path, steps=steps))),
-                      "training.steps: Input should be greater than 0")
+    assert_user_error(
+        run_cli("run", str(suite_file(tmp_path, steps=steps))),
+        "training.steps: Input should be greater than 0",
+    )
 
 
 def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):
-    assert_user_error(run_cli("validate", str(suite_file(tmp_path, algo="sca"))),
-                      "Unknown algorithm 'sca'. Did you mean 'sac'?", "td3")
-    assert_user_error(run_cli("validate", str(suite_file(tmp_path, agent="halfchetah"))),
-                      "Unknown agent 'halfchetah'. Did you mean 'halfcheetah'?")
-    assert_user_error(run_cli("run", str(REPO / "suites" / "locomotion.toml"), "--algo", "tdd3", "--quiet"),
-                      "Did you mean 'td3'?")
+    assert_user_error(
+        run_cli("validate", str(suite_file(tmp_path, algo="sca"))),
+        "Unknown algorithm 'sca'. Did you mean 'sac'?",
+        "td3",
+    )
+    assert_user_error(
+        run_cli("validate", str(suite_file(tmp_path, agent="halfchetah"))),
+        "Unknown agent 'halfchetah'. Did you mean 'halfcheetah'?",
+    )
+    assert_user_error(
+        run_cli("run", str(REPO / "suites" / "locomotion.toml"), "--algo", "tdd3", "--quiet"),
+        "Did you mean 'td3'?",
+    )
 
 
 def test_invalid_agent_parameter_lists_valid_values(tmp_path):
@@ -94,17 +107,26 @@ def test_invalid_agent_parameter_lists_valid_values(tmp_path):
 
 
 def test_algorithm_that_cannot_drive_the_action_space(tmp_path):
-    site = make_plugin_dist(tmp_path / "site", "synbench-discrete", {"synbench_discrete": DISCRETE_PLUGIN},
-                            {"discrete": "synbench_discrete"})
+    site = make_plugin_dist(
+        tmp_path / "site",
+        "synbench-discrete",
+        {"synbench_discrete": DISCRETE_PLUGIN},
+        {"discrete": "synbench_discrete"},
+    )
     path = suite_file(tmp_path, agent="discrete")
-    assert_user_error(run_cli("validate", str(path), pythonpath=site),
-                      "algorithm 'sac' cannot drive this agent", "Discrete")
+    assert_user_error(
+        run_cli("validate", str(path), pythonpath=site), "algorithm 'sac' cannot drive this agent", "Discrete"
+    )
 
 
 def test_unknown_profile_and_reporter(tmp_path):
     suite = str(REPO / "suites" / "locomotion.toml")
-    assert_user_error(run_cli("run", suite, "--profile", "smok"), "unknown profile 'smok'. Did you mean 'smoke'?")
-    assert_user_error(run_cli("run", suite, "--profile", "smoke", "--format", "htm"), "Unknown reporter 'htm'")
+    assert_user_error(
+        run_cli("run", suite, "--profile", "smok"), "unknown profile 'smok'. Did you mean 'smoke'?"
+    )
+    assert_user_error(
+        run_cli("run", suite, "--profile", "smoke", "--format", "htm"), "Unknown reporter 'htm'"
+    )
 
 
 def test_report_of_a_directory_that_is_no_store(tmp_path):

@@ -27,8 +27,14 @@ def fake_plugins(fake_plugin_path, on_sys_path):
 def test_expansion_gives_stable_ids_per_agent_config_algorithm_and_seed(fake_plugins, tmp_path):
     plan = plan_run(FAKE_SUITE, out=tmp_path)
     labels = [(c.agent_label, c.seed) for c in plan.cells]
-    assert labels == [("F3", 0), ("F3", 1), ("fake(joints=2)", 0), ("fake(joints=2)", 1),
-                      ("fake(joints=4)", 0), ("fake(joints=4)", 1)]
+    assert labels == [
+        ("F3", 0),
+        ("F3", 1),
+        ("fake(joints=2)", 0),
+        ("fake(joints=2)", 1),
+        ("fake(joints=4)", 0),
+        ("fake(joints=4)", 1),
+    ]
     assert [c.id for c in plan.cells] == [c.id for c in plan_run(FAKE_SUITE, out=tmp_path).cells]
     assert len({c.id for c in plan.cells}) == 6
     assert plan.cells[0].checkpoints == (100, 200, 300)
@@ -89,18 +95,35 @@ def test_report_json_holds_tables_cells_and_provenance(fake_plugins, tmp_path):
 def make_batch(vx: float, signal: np.ndarray) -> RolloutBatch:
     rollouts, steps, joints = signal.shape
     zeros = np.zeros_like(signal)
-    return RolloutBatch(action=signal, ctrl=signal, actuator_force=zeros, actuator_velocity=zeros,
-                        work=np.zeros((rollouts, steps)), qpos=np.zeros((rollouts, steps + 1, joints)),
-                        forward_velocity=np.full((rollouts, steps), vx), reward=np.zeros((rollouts, steps)),
-                        dt=0.05)
+    return RolloutBatch(
+        action=signal,
+        ctrl=signal,
+        actuator_force=zeros,
+        actuator_velocity=zeros,
+        work=np.zeros((rollouts, steps)),
+        qpos=np.zeros((rollouts, steps + 1, joints)),
+        forward_velocity=np.full((rollouts, steps), vx),
+        reward=np.zeros((rollouts, steps)),
+        dt=0.05,
+    )
 
 
 def settings(**overrides):
     from synbench.api import EvaluationSettings, WindowSpec
 
-    base = dict(rollouts=4, steps=200, components=3, variant="reference", rule="simpson", signal="ctrl",
-                align="peak", window=WindowSpec("distance", start=20, distance=5.0), static_distance=1.0,
-                static_signal_std=0.01, exclude_flagged=False)
+    base = dict(
+        rollouts=4,
+        steps=200,
+        components=3,
+        variant="reference",
+        rule="simpson",
+        signal="ctrl",
+        align="peak",
+        window=WindowSpec("distance", start=20, distance=5.0),
+        static_distance=1.0,
+        static_signal_std=0.01,
+        exclude_flagged=False,
+    )
     return EvaluationSettings(**{**base, **overrides})
 
 

@@ -212,7 +212,7 @@ def test_signals_present_finite_and_shaped_every_step(env):
     assert set(shapes) == set(REQUIRED_SIGNALS)
     previous = None
     for action in random_actions(60, seed=3):
-        observation, _, _, _, info = env.step(action)
+        _observation, _, _, _, info = env.step(action)
         signals = info[SIGNALS_KEY]
         assert set(REQUIRED_SIGNALS) <= set(signals)
         for key, shape in shapes.items():

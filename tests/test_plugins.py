@@ -13,20 +13,20 @@ from synbench.plugins import create_plugin_manager
 from synbench.testing import FakeAgent, FakeAlgorithm
 
 BROKEN = "import this_module_does_not_exist\n"
-TYPO_HOOK = '''
+TYPO_HOOK = """
 from synbench import hookimpl
 
 @hookimpl
 def register_algorithmz(register):
     pass
-'''
-RAISES = '''
+"""
+RAISES = """
 from synbench import hookimpl
 
 @hookimpl
 def register_metrics(register):
     raise RuntimeError("boom while registering")
-'''
+"""
 
 
 def test_first_party_plugins_load_through_entry_points():
@@ -68,14 +68,17 @@ def test_an_object_missing_protocol_members_is_refused():
         def register_agents(self, register):
             register(type("Half", (), {"name": "half"})())
 
-    with pytest.raises(PluginError, match="does not follow synbench.api.Agent: missing"):
+    with pytest.raises(PluginError, match=r"does not follow synbench\.api\.Agent: missing"):
         create_plugin_manager(load_entrypoints=False, extra=(Bad(),))
 
 
 def test_broken_plugins_are_reported_not_fatal(tmp_path, on_sys_path):
-    site = make_plugin_dist(tmp_path / "site", "synbench-broken",
-                            {"broken_import": BROKEN, "typo_hook": TYPO_HOOK, "raises_hook": RAISES},
-                            {"broken": "broken_import", "typo": "typo_hook", "raises": "raises_hook"})
+    site = make_plugin_dist(
+        tmp_path / "site",
+        "synbench-broken",
+        {"broken_import": BROKEN, "typo_hook": TYPO_HOOK, "raises_hook": RAISES},
+        {"broken": "broken_import", "typo": "typo_hook", "raises": "raises_hook"},
+    )
     on_sys_path(site)
     plugins = create_plugin_manager()
     broken = plugins.statuses["broken"]
@@ -102,8 +105,9 @@ def test_allow_and_block_lists(monkeypatch, fake_plugin_path, on_sys_path):
 
 
 def test_cli_lists_plugins_with_versions_and_broken_ones(tmp_path):
-    site = make_plugin_dist(tmp_path / "site", "synbench-broken", {"broken_import": BROKEN},
-                            {"broken": "broken_import"})
+    site = make_plugin_dist(
+        tmp_path / "site", "synbench-broken", {"broken_import": BROKEN}, {"broken": "broken_import"}
+    )
     result = run_cli("plugins", "--json", pythonpath=site)
     assert result.returncode == 0, result.stderr
     listed = {entry["name"]: entry for entry in json.loads(result.stdout)}

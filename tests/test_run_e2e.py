@@ -17,8 +17,16 @@ from conftest import REPO, SYNBENCH, run_cli
 from synbench.store import Store
 
 TINY = str(REPO / "tests" / "suites" / "sac_tiny.toml")
-CHECKPOINT_METRICS = ("sa", "spatial_sa", "performance", "return", "energy", "energy_ref", "energy_index",
-                      "window_length")
+CHECKPOINT_METRICS = (
+    "sa",
+    "spatial_sa",
+    "performance",
+    "return",
+    "energy",
+    "energy_ref",
+    "energy_index",
+    "window_length",
+)
 
 
 def finished_times(out) -> dict[str, float]:
@@ -29,8 +37,20 @@ def finished_times(out) -> dict[str, float]:
 def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
     out = tmp_path / "smoke"
     suite = str(REPO / "suites" / "locomotion.toml")
-    first = run_cli("run", suite, "--algo", "sac", "--profile", "smoke", "--seeds", "1", "--out", str(out),
-                    "--format", "json")
+    first = run_cli(
+        "run",
+        suite,
+        "--algo",
+        "sac",
+        "--profile",
+        "smoke",
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        "--format",
+        "json",
+    )
     assert first.returncode == 0, first.stderr
     report = json.loads(first.stdout)
     assert [t["agent"] for t in report["tables"]] == ["HC", "HeavyHC"]
@@ -48,8 +68,20 @@ def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
     heavy = report["cells"][1]["checkpoints"][-1]["metrics"]["energy"]
     assert heavy > 0
     before = finished_times(out)
-    second = run_cli("run", suite, "--algo", "sac", "--profile", "smoke", "--seeds", "1", "--out", str(out),
-                     "--format", "md")
+    second = run_cli(
+        "run",
+        suite,
+        "--algo",
+        "sac",
+        "--profile",
+        "smoke",
+        "--seeds",
+        "1",
+        "--out",
+        str(out),
+        "--format",
+        "md",
+    )
     assert second.returncode == 0, second.stderr
     assert "2 already done, 0 to run" in second.stderr
     assert finished_times(out) == before  # nothing retrained
@@ -61,8 +93,9 @@ def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
 def test_a_killed_run_resumes_without_duplicates_or_corruption(tmp_path):
     out = tmp_path / "killed"
     command = [*SYNBENCH, "run", TINY, "--seeds", "2", "--out", str(out), "--quiet"]
-    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               start_new_session=True)
+    process = subprocess.Popen(
+        command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+    )
     deadline = time.monotonic() + 240
     stored = 0
     while time.monotonic() < deadline and process.poll() is None:
@@ -102,14 +135,25 @@ def test_a_killed_run_resumes_without_duplicates_or_corruption(tmp_path):
 def test_smoke_profile_with_sac_and_td3_and_two_workers(tmp_path):
     out = tmp_path / "both"
     suite = str(REPO / "suites" / "locomotion.toml")
-    result = run_cli("run", suite, "--profile", "smoke", "--workers", "2", "--out", str(out), "--format", "json",
-                     timeout=1200)
+    result = run_cli(
+        "run",
+        suite,
+        "--profile",
+        "smoke",
+        "--workers",
+        "2",
+        "--out",
+        str(out),
+        "--format",
+        "json",
+        timeout=1200,
+    )
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     for table in report["tables"]:
         assert [r["algorithm"] for r in table["rows"]] == ["sac", "td3"]
         assert all(r["n"] == 2 for r in table["rows"])
-        fsa = [c for c in table["comparisons"] if c["metric"] == "fsa"][0]
+        fsa = next(c for c in table["comparisons"] if c["metric"] == "fsa")
         assert fsa["p_value"] is not None and 0.0 <= fsa["p_value"] <= 1.0
 
 

@@ -93,6 +93,6 @@ def test_profiles_override_and_unknown_profiles_are_named():
 def test_schedule_conflicts_and_seeds():
     with pytest.raises(SuiteError, match="either 'checkpoints' or 'checkpoint_every'"):
         parse_suite({**MINIMAL, "training": {"steps": 10, "checkpoints": 2, "checkpoint_every": 5}}, "s")
-    with pytest.raises(SuiteError, match="seeds: .*positive count"):
+    with pytest.raises(SuiteError, match=r"seeds: .*positive count"):
         parse_suite({**MINIMAL, "seeds": 0}, "s")
     assert parse_suite({**MINIMAL, "seeds": [7798, 4973]}, "s").seed_list() == [7798, 4973]

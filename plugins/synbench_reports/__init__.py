@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 from synbench import hookimpl
+from synbench.hookspecs import Register
 
 
 @hookimpl
-def register_reporters(register) -> None:  # noqa: ANN001 - the hook's register callback
+def register_reporters(register: Register) -> None:
     """Register the rich, md and json reporters."""
     from synbench_reports.reporters import JsonReporter, MarkdownReporter, RichReporter
 

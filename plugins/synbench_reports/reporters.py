@@ -28,8 +28,13 @@ def _flag_note(report: Mapping[str, Any], label: str) -> str | None:
 
 
 def _windows_note(report: Mapping[str, Any], label: str) -> str | None:
-    lengths = [cp["window"][1] for c in report["cells"] if c["agent_label"] == label
-               for cp in c["checkpoints"] if cp["window"]]
+    lengths = [
+        cp["window"][1]
+        for c in report["cells"]
+        if c["agent_label"] == label
+        for cp in c["checkpoints"]
+        if cp["window"]
+    ]
     if not lengths:
         return None
     return f"synergy windows: {min(lengths)}–{max(lengths)} steps"
@@ -48,8 +53,11 @@ class RichReporter:
 
         console = Console(file=stream, width=max(120, Console().width))
         suite = report["suite"]["suite"]
-        console.print(f"[bold]{suite['name']}[/] — profile {report['suite'].get('profile') or '-'}, "
-                      f"{report['test']} test (Holm-adjusted in brackets)", highlight=False)
+        console.print(
+            f"[bold]{suite['name']}[/] — profile {report['suite'].get('profile') or '-'}, "
+            f"{report['test']} test (Holm-adjusted in brackets)",
+            highlight=False,
+        )
         for table in report["tables"]:
             out = Table(title=f"{table['agent']}", title_justify="left", show_lines=False)
             out.add_column("algorithm")
@@ -59,15 +67,20 @@ class RichReporter:
             best = {column: best_rows(table, column) for column in table["columns"]}
             for i, row in enumerate(table["rows"]):
                 values = [mean_sd(row["metrics"][c]) for c in table["columns"]]
-                values = [f"[bold]{v}[/]" if i in best[c] else v for v, c in zip(values, table["columns"],
-                                                                                     strict=True)]
+                values = [
+                    f"[bold]{v}[/]" if i in best[c] else v
+                    for v, c in zip(values, table["columns"], strict=True)
+                ]
                 n = str(row["n"]) + (f" (+{row['pending']} pending)" if row["pending"] else "")
                 out.add_row(row["algorithm"], n, *values)
             for cells in comparison_rows(table):
                 out.add_row(f"[dim]p: {cells[0]}[/]", "", *[f"[dim]{c}[/]" for c in cells[1:]])
             console.print(out)
-            for note in (_windows_note(report, table["agent"]), _flag_note(report, table["agent"]),
-                         small_sample_note(table)):
+            for note in (
+                _windows_note(report, table["agent"]),
+                _flag_note(report, table["agent"]),
+                small_sample_note(table),
+            ):
                 if note:
                     console.print(f"  [dim]{note}[/]", highlight=False)
 
@@ -81,8 +94,10 @@ class MarkdownReporter:
     def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
         """Write one Markdown table per agent to ``stream``."""
         suite = report["suite"]["suite"]
-        stream.write(f"# {suite['name']}\n\nProfile: {report['suite'].get('profile') or '-'}; test: "
-                     f"{report['test']} (Holm-adjusted p in brackets). Values are mean ± sd over seeds.\n")
+        stream.write(
+            f"# {suite['name']}\n\nProfile: {report['suite'].get('profile') or '-'}; test: "
+            f"{report['test']} (Holm-adjusted p in brackets). Values are mean ± sd over seeds.\n"
+        )
         for table in report["tables"]:
             headers = ["algorithm", "n"] + [column_title(table, c, report["units"]) for c in table["columns"]]
             stream.write(f"\n## {table['agent']}\n\n| " + " | ".join(headers) + " |\n")
@@ -90,12 +105,21 @@ class MarkdownReporter:
             best = {column: best_rows(table, column) for column in table["columns"]}
             for i, row in enumerate(table["rows"]):
                 values = [mean_sd(row["metrics"][c]) for c in table["columns"]]
-                values = [f"**{v}**" if i in best[c] else v for v, c in zip(values, table["columns"], strict=True)]
+                values = [
+                    f"**{v}**" if i in best[c] else v for v, c in zip(values, table["columns"], strict=True)
+                ]
                 stream.write("| " + " | ".join([row["algorithm"], str(row["n"]), *values]) + " |\n")
             for cells in comparison_rows(table):
                 stream.write("| " + " | ".join([f"p: {cells[0]}", "", *cells[1:]]) + " |\n")
-            notes = [n for n in (_windows_note(report, table["agent"]), _flag_note(report, table["agent"]),
-                                 small_sample_note(table)) if n]
+            notes = [
+                n
+                for n in (
+                    _windows_note(report, table["agent"]),
+                    _flag_note(report, table["agent"]),
+                    small_sample_note(table),
+                )
+                if n
+            ]
             if notes:
                 stream.write("\n" + "\n".join(f"- {n}" for n in notes) + "\n")
 

@@ -41,7 +41,8 @@ def column_title(table: Mapping[str, Any], column: str, units: Mapping[str, str]
     if column == "performance":
         unit = units.get(column, "")
         label = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}.get(
-            table.get("performance_kind"), "performance") + (f" [{unit}]" if unit else "")
+            table.get("performance_kind"), "performance"
+        ) + (f" [{unit}]" if unit else "")
     return f"{label} {arrow}"
 
 
