@@ -37,7 +37,7 @@ class Progress:
     Attributes:
         done_checkpoints: checkpoints stored so far for the cells of this run that still had to run.
         total_checkpoints: checkpoints those cells will store.
-        running: cell id → checkpoints stored so far, for cells currently running.
+        running: cell id → env steps of its latest stored checkpoint, for cells currently running.
         finished: outcomes of finished cells.
         elapsed: seconds since the run started.
     """
@@ -135,15 +135,17 @@ def _progress(
     store: Store, cells: list[Cell], total: int, outcomes: list[CellOutcome], elapsed: float
 ) -> Progress:
     ids = [c.id for c in cells]
-    counts = dict.fromkeys(ids, 0)
+    counts, latest = dict.fromkeys(ids, 0), dict.fromkeys(ids, 0)
     if ids:
         marks = ",".join("?" * len(ids))
-        for cell_id, count in store.connection.execute(
-            f"SELECT cell_id, COUNT(*) FROM checkpoints WHERE cell_id IN ({marks}) GROUP BY cell_id", ids
-        ):
-            counts[cell_id] = count
+        query = (
+            "SELECT cell_id, COUNT(*), MAX(step) FROM checkpoints "
+            f"WHERE cell_id IN ({marks}) GROUP BY cell_id"
+        )
+        for cell_id, count, step in store.connection.execute(query, ids):
+            counts[cell_id], latest[cell_id] = count, step
     statuses = {c["id"]: c["status"] for c in store.cells(ids)}
-    running = {cid: counts[cid] for cid in ids if statuses.get(cid) == "running"}
+    running = {cid: latest[cid] for cid in ids if statuses.get(cid) == "running"}
     return Progress(sum(counts.values()), total, running, list(outcomes), elapsed)
 
 

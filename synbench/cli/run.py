@@ -66,7 +66,7 @@ def run(
             task = bar.add_task("training", total=None, eta="ETA --")
 
             def show(p: RunProgress) -> None:
-                running = ", ".join(f"{cid} @ {n}" for cid, n in p.running.items()) or "starting"
+                running = ", ".join(f"{cid} @ {n:,} env steps" for cid, n in p.running.items()) or "starting"
                 bar.update(
                     task,
                     completed=p.done_checkpoints,
