@@ -275,6 +275,14 @@ class Algorithm(Protocol):
         """Hyperparameters a suite may override, with their defaults."""
         ...
 
+    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        """Merge ``given`` over the defaults and validate them.
+
+        Raises:
+            InvalidParameterError: for an unknown key (naming the valid ones) or an invalid value.
+        """
+        ...
+
     def incompatibility(self, agent: AgentInfo, env: gymnasium.Env) -> str | None:
         """Return why this algorithm cannot drive ``agent`` (e.g. a discrete action space), or ``None``."""
         ...

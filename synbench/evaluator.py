@@ -45,7 +45,7 @@ class Cell:
     Attributes:
         id: stable id: label, algorithm, seed and a hash of everything that affects the numbers.
         agent: agent name; ``agent_params`` its resolved parameters; ``agent_label`` its table label.
-        algorithm: algorithm name; ``hyperparameters`` the suite's overrides (defaults merged by it).
+        algorithm: algorithm name; ``hyperparameters`` its resolved hyperparameters (defaults merged).
         seed: training seed.
         total_steps: training budget in env steps; ``checkpoints`` the schedule (env steps).
         evaluation: the suite's evaluation table (as a dict).
@@ -136,7 +136,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
         label = label or _label(agent_name, params, given)
         for algo_name in chosen:
             _check_compatible(plugins, algo_name, agent, info, params, where)
-            hyper = dict(suite.algorithms[algo_name].hyperparameters)
+            hyper = _resolve_hyperparameters(plugins, suite, algo_name)
             for seed in suite.seed_list():
                 payload = {
                     "agent": agent_name,
@@ -166,6 +166,14 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
                     )
                 )
     return cells
+
+
+def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> dict[str, Any]:
+    given = suite.algorithms[algo_name].hyperparameters
+    try:
+        return plugins.algorithms.get(algo_name).resolve_hyperparameters(given)
+    except InvalidParameterError as exc:
+        raise SuiteError(f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}") from None
 
 
 def _check_compatible(

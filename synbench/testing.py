@@ -160,13 +160,18 @@ class FakeAlgorithm:
         """``amplitude``: the final weight scale."""
         return {"amplitude": 0.8}
 
+    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        """Defaults merged with ``given``; unknown keys are refused."""
+        specs = [ParameterSpec("amplitude", 0.8, "final weight scale", minimum=0.0)]
+        return resolve_parameters(specs, given, f"algorithm '{self.name}'")
+
     def incompatibility(self, agent: AgentInfo, env: Any) -> str | None:
         """Needs a continuous action space with a ``shape``."""
         return None if hasattr(env.action_space, "shape") and env.action_space.shape else "needs a Box space"
 
     def train(self, context: TrainContext) -> None:
         """Step a training env up to each checkpoint and call back."""
-        params = {**self.default_hyperparameters(), **context.hyperparameters}
+        params = self.resolve_hyperparameters(context.hyperparameters)
         env = context.make_env()
         rng = np.random.default_rng(context.seed)
         env.reset(seed=context.seed)

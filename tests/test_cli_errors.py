@@ -143,3 +143,23 @@ def test_version_and_help():
     help_text = run_cli("--help").stdout
     for command in ("run", "validate", "report", "plugins", "agents"):
         assert command in help_text
+
+
+def test_unknown_or_invalid_hyperparameter_is_caught_before_training(tmp_path):
+    text = BASE.format(agent="halfcheetah", algo="sac", steps=100, params="")
+    path = suite_file(
+        tmp_path,
+        text=text.replace("[algorithms.sac]", "[algorithms.sac]\nhyperparameters = { learning_rat = 1 }"),
+    )
+    assert_user_error(
+        run_cli("run", str(path), "--out", str(tmp_path / "o")),
+        "algorithms.sac.hyperparameters",
+        "learning_rat",
+        "learning_rate",
+    )
+    assert not (tmp_path / "o").exists()
+    path = suite_file(
+        tmp_path,
+        text=text.replace("[algorithms.sac]", "[algorithms.sac]\nhyperparameters = { batch_size = -3 }"),
+    )
+    assert_user_error(run_cli("validate", str(path)), "algorithms.sac.hyperparameters", "batch_size")

@@ -1,0 +1,218 @@
+"""SAC and TD3 from Stable-Baselines3, as synbench algorithms (:class:`synbench.api.Algorithm`).
+
+Importing this module imports neither torch nor Stable-Baselines3; ``train`` does.
+
+Training, in env steps (one env, ``n_envs == 1``):
+
+- ``torch.set_num_threads(context.num_threads)`` for the duration of ``train`` (restored afterwards);
+- one env from ``context.make_env()``, wrapped by SB3 as usual (``Monitor`` + ``DummyVecEnv``);
+- ``seed=context.seed`` for the model, which seeds Python's ``random``, numpy, torch, the action space and
+  the env's first ``reset(seed=...)`` (SB3's ``set_random_seed`` and ``VecEnv.seed``);
+- device: the ``device`` hyperparameter, or ``context.device`` when it is ``None`` (the default);
+- ``learning_starts`` env steps of uniform random actions, then one gradient step per env step;
+- ``context.on_checkpoint(step, policy)`` exactly at each step of ``context.checkpoints``, with randomness
+  isolated (see :mod:`synbench_sb3.checkpoints`), so evaluating never changes what training does.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from synbench.api import AgentInfo, ParameterSpec, TrainContext
+from synbench.errors import SynbenchError
+from synbench_sb3.hyperparameters import (
+    SAC_HYPERPARAMETERS,
+    TD3_HYPERPARAMETERS,
+    Hyperparameter,
+    defaults,
+    resolve,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import gymnasium
+    from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+
+class _SB3OffPolicy:
+    """What SAC and TD3 share: hyperparameter handling, compatibility and the training loop."""
+
+    name: ClassVar[str]
+    description: ClassVar[str]
+    needs_training: ClassVar[bool] = True
+    _table: ClassVar[tuple[Hyperparameter, ...]]
+
+    def default_hyperparameters(self) -> dict[str, Any]:
+        """Hyperparameters a suite may override, with their defaults (a fresh dict on every call)."""
+        return defaults(self._table)
+
+    def parameters(self) -> tuple[ParameterSpec, ...]:
+        """The hyperparameters as :class:`~synbench.api.ParameterSpec` (name, default, description)."""
+        return tuple(item.spec for item in self._table)
+
+    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        """Merge ``given`` over the defaults and validate them.
+
+        Raises:
+            InvalidParameterError: for an unknown key (naming the valid keys, with a "did you mean"
+                hint), a wrong type or a value out of range.
+        """
+        return resolve(self._table, given, f"algorithm '{self.name}'")
+
+    def incompatibility(self, agent: AgentInfo, env: gymnasium.Env) -> str | None:
+        """Return why this algorithm cannot drive ``env``, or ``None``.
+
+        SAC and TD3 need a continuous action space: a ``gymnasium.spaces.Box`` with finite bounds (the
+        policy squashes its output to them).
+        """
+        from gymnasium import spaces
+
+        space = env.action_space
+        if not isinstance(space, spaces.Box):
+            return (
+                f"{self.name} needs a continuous action space (a bounded gymnasium.spaces.Box), but agent "
+                f"'{agent.name}' has {space}."
+            )
+        if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):
+            return (
+                f"{self.name} needs finite action bounds (it squashes actions into them), but agent "
+                f"'{agent.name}' has an unbounded {space}."
+            )
+        return None
+
+    def train(self, context: TrainContext) -> None:
+        """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule.
+
+        Raises:
+            InvalidParameterError: for invalid hyperparameters.
+            SynbenchError: if the env is incompatible (see :meth:`incompatibility`).
+            ValueError: if ``context.checkpoints`` is not strictly ascending in [0, total_steps] and ending
+                at ``total_steps``.
+        """
+        hyperparameters = self.resolve_hyperparameters(context.hyperparameters)
+        checkpoints = _check_schedule(context.checkpoints, context.total_steps)
+
+        import torch
+
+        from synbench_sb3.checkpoints import CheckpointEmitter
+
+        previous_threads = torch.get_num_threads()
+        torch.set_num_threads(context.num_threads)
+        env = context.make_env()
+        try:
+            reason = self.incompatibility(context.agent, env)
+            if reason is not None:
+                raise SynbenchError(reason)
+            device = hyperparameters["device"] or context.device
+            model = self._build(env, hyperparameters, context.seed, device)
+            emitter = CheckpointEmitter(checkpoints, context.on_checkpoint)
+            model.learn(total_timesteps=context.total_steps, callback=emitter)
+        finally:
+            env.close()
+            torch.set_num_threads(previous_threads)
+        if emitter.emitted != list(checkpoints):  # pragma: no cover - would be a bug in the emitter
+            raise RuntimeError(f"{self.name}: emitted checkpoints {emitter.emitted}, expected {checkpoints}")
+
+    def _build(
+        self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
+    ) -> OffPolicyAlgorithm:
+        raise NotImplementedError
+
+    @staticmethod
+    def _common_kwargs(
+        env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
+    ) -> dict[str, Any]:
+        from gymnasium import spaces
+
+        keys = (
+            "learning_rate",
+            "buffer_size",
+            "learning_starts",
+            "batch_size",
+            "tau",
+            "gamma",
+            "train_freq",
+            "gradient_steps",
+            "verbose",
+        )
+        return {
+            "policy": "MultiInputPolicy" if isinstance(env.observation_space, spaces.Dict) else "MlpPolicy",
+            "env": env,
+            **{key: hyperparameters[key] for key in keys},
+            "policy_kwargs": {"net_arch": hyperparameters["net_arch"]},
+            "seed": seed,
+            "device": device,
+        }
+
+
+class SACAlgorithm(_SB3OffPolicy):
+    """Soft Actor-Critic (Stable-Baselines3), with the thesis's hyperparameters.
+
+    Twin Q critics, tanh-squashed Gaussian actor, entropy coefficient α learned with lr ``learning_rate``
+    from α₀ = 1 towards ``target_entropy`` = −A, targets updated every gradient step.
+    """
+
+    name: ClassVar[str] = "sac"
+    description: ClassVar[str] = "Soft Actor-Critic (Stable-Baselines3), thesis hyperparameters"
+    _table = SAC_HYPERPARAMETERS
+
+    def _build(
+        self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
+    ) -> OffPolicyAlgorithm:
+        from stable_baselines3 import SAC
+
+        return SAC(
+            **self._common_kwargs(env, hyperparameters, seed, device),
+            ent_coef=hyperparameters["ent_coef"],
+            target_entropy=hyperparameters["target_entropy"],
+        )
+
+
+class TD3Algorithm(_SB3OffPolicy):
+    """Twin Delayed DDPG (Stable-Baselines3), with the thesis's hyperparameters.
+
+    Exploration adds N(0, ``action_noise_std``²) to the normalised action (clipped to [-1, 1]); target
+    smoothing noise N(0, ``target_policy_noise``²) clipped to ±``target_noise_clip``.
+
+    ``policy_delay`` (default 2): SB3 updates the actor *and* the targets once every ``policy_delay``
+    critic updates. The thesis's two code generations differ here: the TF1 (RA-L era) code delays the
+    actor and the targets together every 2 steps, which SB3 reproduces exactly with 2, and which is also
+    canonical TD3 (Fujimoto et al. 2018); the TF2 code updates the actor every step and delays only the
+    targets, which SB3 cannot express (1 would update the targets every step too, matching neither).
+    """
+
+    name: ClassVar[str] = "td3"
+    description: ClassVar[str] = "Twin Delayed DDPG (Stable-Baselines3), thesis hyperparameters"
+    _table = TD3_HYPERPARAMETERS
+
+    def _build(
+        self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
+    ) -> OffPolicyAlgorithm:
+        from stable_baselines3 import TD3
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        std = hyperparameters["action_noise_std"]
+        shape = env.action_space.shape
+        noise = NormalActionNoise(mean=np.zeros(shape), sigma=np.full(shape, std)) if std > 0 else None
+        return TD3(
+            **self._common_kwargs(env, hyperparameters, seed, device),
+            action_noise=noise,
+            target_policy_noise=hyperparameters["target_policy_noise"],
+            target_noise_clip=hyperparameters["target_noise_clip"],
+            policy_delay=hyperparameters["policy_delay"],
+        )
+
+
+def _check_schedule(checkpoints: Sequence[int], total_steps: int) -> tuple[int, ...]:
+    """Return the checkpoints as a tuple if strictly ascending in [0, total_steps] and ending at it."""
+    steps = tuple(int(step) for step in checkpoints)
+    ascending = all(a < b for a, b in itertools.pairwise(steps))
+    if not steps or not ascending or steps[0] < 0 or steps[-1] != total_steps:
+        raise ValueError(
+            f"checkpoints must be strictly ascending env steps in [0, {total_steps}] ending at total_steps "
+            f"{total_steps}; got {list(checkpoints)}"
+        )
+    return steps

@@ -1,0 +1,185 @@
+"""Checkpoints during Stable-Baselines3 training: the frozen policy, the RNG guard and the callback.
+
+This module imports torch and Stable-Baselines3 at module level; :mod:`synbench_sb3.algorithms` imports it
+only inside ``train`` so that loading the plugin stays fast.
+
+When a checkpoint fires. SB3's off-policy loop is ``collect rollout (train_freq env steps) → train``. A
+checkpoint at env step ``N`` is handed out at the first point after step ``N`` where the training phase that
+follows the rollout containing step ``N`` is done: the start of the next rollout, or the end of training.
+With the default ``train_freq == 1`` the policy at checkpoint ``N`` has therefore seen exactly the gradient
+steps of the first ``N`` env steps, as in the thesis's softlearning loop (sample, then train, then
+checkpoint at the end of the epoch), and the last checkpoint is the model that ``learn`` returns.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import random
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
+
+from synbench.api import CheckpointCallback
+
+
+class SB3Policy:
+    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.api.Policy`).
+
+    ``act`` runs a deep copy of the SB3 policy taken at the checkpoint, so it keeps returning the
+    checkpoint's actions after training moves on. ``save`` writes the live model and is therefore valid
+    only while ``on_checkpoint`` runs; afterwards it raises ``RuntimeError``.
+
+    Attributes:
+        step: env steps trained when the checkpoint was taken.
+        sb3_policy: the frozen copy of ``model.policy`` (actor and critics), in eval mode.
+    """
+
+    def __init__(self, model: BaseAlgorithm, step: int) -> None:
+        self.step = step
+        self.sb3_policy: BasePolicy = copy.deepcopy(model.policy)
+        self.sb3_policy.set_training_mode(False)
+        self._model: BaseAlgorithm | None = model
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Map one observation of shape (obs_dim,) to one action of shape (A,), deterministically.
+
+        Equal to ``model.predict(observation, deterministic=True)[0]`` at the checkpoint: actions are in the
+        env's units (unscaled from [-1, 1] to the action ``Box``), dtype float32.
+        """
+        action, _ = self.sb3_policy.predict(observation, deterministic=True)
+        return action
+
+    def save(self, path: Path) -> Path:
+        """Write the model (``model.save``: parameters, optimisers, hyperparameters; no replay buffer).
+
+        Args:
+            path: file path without suffix; ``.zip`` is appended unless it is already there.
+
+        Returns:
+            The written ``.zip`` file, loadable with ``stable_baselines3.SAC.load`` / ``TD3.load``.
+
+        Raises:
+            RuntimeError: if called after ``on_checkpoint`` returned (the model has moved on).
+        """
+        if self._model is None:
+            raise RuntimeError(
+                f"synbench_sb3: the policy of checkpoint {self.step} can be saved only while on_checkpoint "
+                "runs; call save() inside the callback."
+            )
+        path = Path(path)
+        target = path if path.suffix == ".zip" else path.with_name(path.name + ".zip")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        self._model.save(target)
+        return target
+
+    def expire(self) -> None:
+        """Detach from the live model; ``save`` raises from now on (``act`` keeps working)."""
+        self._model = None
+
+
+# --------------------------------------------------------------------------------------------------
+# RNG isolation
+# --------------------------------------------------------------------------------------------------
+def _generators(model: BaseAlgorithm) -> list[Any]:
+    """Objects whose ``_np_random`` Generator training may draw from: spaces and the training envs."""
+    owners: list[Any] = [model.action_space, model.observation_space]
+    vec_env = model.get_env()
+    for env in getattr(vec_env, "envs", ()):  # DummyVecEnv; other VecEnvs live in other processes
+        owners += [env, env.unwrapped, env.action_space, env.observation_space]
+    unique: dict[int, Any] = {}
+    for owner in owners:
+        unique.setdefault(id(owner), owner)
+    return list(unique.values())
+
+
+@contextlib.contextmanager
+def isolated_rng(model: BaseAlgorithm) -> Iterator[None]:
+    """Run a block without disturbing any random stream that training draws from.
+
+    Saves and restores: torch's CPU RNG (and CUDA RNGs if CUDA is initialised), numpy's global RNG, Python's
+    ``random``, the ``np_random`` Generators of the model's spaces and of each training env (and its spaces),
+    ``model.policy``'s train/eval mode and torch's grad mode. A Generator that did not exist yet is removed
+    again.
+    """
+    torch_state = torch.get_rng_state()
+    cuda_states = torch.cuda.get_rng_state_all() if torch.cuda.is_initialized() else None
+    numpy_state = np.random.get_state()
+    python_state = random.getstate()
+    saved = []
+    for owner in _generators(model):
+        generator = getattr(owner, "_np_random", None)
+        state = generator.bit_generator.state if isinstance(generator, np.random.Generator) else None
+        saved.append((owner, generator, state))
+    training = model.policy.training
+    grad_enabled = torch.is_grad_enabled()
+    try:
+        yield
+    finally:
+        torch.set_rng_state(torch_state)
+        if cuda_states is not None:
+            torch.cuda.set_rng_state_all(cuda_states)
+        np.random.set_state(numpy_state)
+        random.setstate(python_state)
+        for owner, generator, state in saved:
+            if hasattr(owner, "_np_random"):
+                owner._np_random = generator
+            if state is not None:
+                generator.bit_generator.state = state
+        model.policy.set_training_mode(training)
+        torch.set_grad_enabled(grad_enabled)
+
+
+# --------------------------------------------------------------------------------------------------
+# The callback
+# --------------------------------------------------------------------------------------------------
+class CheckpointEmitter(BaseCallback):
+    """Calls ``on_checkpoint(step, policy)`` at each requested env step, without disturbing training.
+
+    Args:
+        checkpoints: strictly ascending env-step counts (``n_envs == 1``), each in [0, ``total_steps``].
+        on_checkpoint: the suite's callback; it may run rollouts and draw random numbers freely.
+    """
+
+    def __init__(self, checkpoints: Sequence[int], on_checkpoint: CheckpointCallback) -> None:
+        super().__init__(verbose=0)
+        self._queue = list(checkpoints)
+        self._pending: list[int] = []
+        self._on_checkpoint = on_checkpoint
+        self.emitted: list[int] = []
+
+    def _on_training_start(self) -> None:
+        self._collect()
+        self._emit()  # a checkpoint at step 0 is the initial, untrained policy
+
+    def _on_rollout_start(self) -> None:
+        self._emit()  # the training phase after the previous rollout has run
+
+    def _on_step(self) -> bool:
+        self._collect()
+        return True
+
+    def _on_training_end(self) -> None:
+        self._collect()
+        self._emit()
+
+    def _collect(self) -> None:
+        while self._queue and self._queue[0] <= self.model.num_timesteps:
+            self._pending.append(self._queue.pop(0))
+
+    def _emit(self) -> None:
+        for step in self._pending:
+            policy = SB3Policy(self.model, step)
+            try:
+                with isolated_rng(self.model):
+                    self._on_checkpoint(step, policy)
+            finally:
+                policy.expire()
+            self.emitted.append(step)
+        self._pending.clear()

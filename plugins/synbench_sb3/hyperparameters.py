@@ -1,0 +1,216 @@
+"""Hyperparameters of the SAC and TD3 algorithms: defaults (the thesis's), descriptions and validation.
+
+Only the standard library and synbench's public API are imported here, so listing the plugin stays fast.
+
+Values are in the units Stable-Baselines3 uses: steps are **environment steps** (``n_envs == 1``), rates
+are per optimiser step, noise scales are relative to the half-range of the action ``Box`` (SB3 adds them in
+the policy's normalised action space, [-1, 1]).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from synbench.api import ParameterSpec
+from synbench.errors import InvalidParameterError, did_you_mean
+
+Checker = Callable[[Any], Any]
+"""Returns the value to use (possibly normalised, e.g. ``1e6`` → ``1000000``) or raises ``TypeError``."""
+
+
+@dataclass(frozen=True)
+class Hyperparameter:
+    """One hyperparameter: its :class:`~synbench.api.ParameterSpec` and a type check.
+
+    Attributes:
+        spec: name, default, description and numeric range (checked by ``ParameterSpec.check``).
+        kind: what the value must be, in words, for error messages (e.g. ``"an integer"``).
+        convert: checks the type and returns the value to use; raises ``TypeError`` if it is wrong.
+    """
+
+    spec: ParameterSpec
+    kind: str
+    convert: Checker
+
+
+# --------------------------------------------------------------------------------------------------
+# Type checks
+# --------------------------------------------------------------------------------------------------
+def _integer(value: Any) -> int:
+    """Accept an int, or an integral float such as TOML's ``1e6``; reject bools and everything else."""
+    if isinstance(value, bool):
+        raise TypeError
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        return int(value)
+    raise TypeError
+
+
+def _number(value: Any) -> float:
+    """Accept an int or a finite float (not a bool, not a string)."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise TypeError
+    return float(value)
+
+
+def _net_arch(value: Any) -> list[int] | dict[str, list[int]]:
+    """Accept a non-empty list of layer widths, or ``{"pi": [...], "qf": [...]}`` (actor, critics)."""
+    if isinstance(value, Mapping):
+        if set(value) != {"pi", "qf"}:
+            raise TypeError
+        return {key: _layers(value[key]) for key in ("pi", "qf")}
+    return _layers(value)
+
+
+def _layers(value: Any) -> list[int]:
+    if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
+        raise TypeError
+    widths = [_integer(width) for width in value]
+    if any(width < 1 for width in widths):
+        raise TypeError
+    return widths
+
+
+def _ent_coef(value: Any) -> str | float:
+    """Accept ``"auto"``, ``"auto_<initial value>"`` (learned α) or a fixed α > 0."""
+    if isinstance(value, str):
+        if value == "auto":
+            return value
+        if value.startswith("auto_"):
+            try:
+                initial = float(value[len("auto_") :])
+            except ValueError:
+                raise TypeError from None
+            if math.isfinite(initial) and initial > 0:
+                return value
+        raise TypeError
+    number = _number(value)
+    if number <= 0:
+        raise TypeError
+    return number
+
+
+def _target_entropy(value: Any) -> str | float:
+    """Accept ``"auto"`` (= −A, the negative action dimension) or a number (nats)."""
+    if value == "auto":
+        return value
+    return _number(value)
+
+
+def _device(value: Any) -> str | None:
+    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise TypeError
+    return value
+
+
+_KINDS: dict[str, tuple[str, Checker]] = {
+    "int": ("an integer", _integer),
+    "number": ("a number", _number),
+    "net_arch": ("a non-empty list of positive integers, or {'pi': [...], 'qf': [...]}", _net_arch),
+    "ent_coef": ("'auto', 'auto_<positive number>' or a positive number", _ent_coef),
+    "target_entropy": ("'auto' or a number", _target_entropy),
+    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", _device),
+}
+
+
+def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> Hyperparameter:
+    words, convert = _KINDS[kind]
+    return Hyperparameter(ParameterSpec(name, default, description, **limits), words, convert)
+
+
+# --------------------------------------------------------------------------------------------------
+# The tables (defaults from reference/original-code.md §5)
+# --------------------------------------------------------------------------------------------------
+_POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
+
+
+def _common(learning_rate: float, learning_starts: int) -> tuple[Hyperparameter, ...]:
+    return (
+        _h("learning_rate", learning_rate, "number", "Adam step size of every optimiser", **_POSITIVE),
+        _h("batch_size", 256, "int", "transitions per gradient step", minimum=1),
+        _h("buffer_size", 1_000_000, "int", "replay buffer capacity (transitions)", minimum=1),
+        _h("gamma", 0.99, "number", "discount factor per env step", minimum=0.0, maximum=1.0),
+        _h("tau", 0.005, "number", "Polyak coefficient of the target networks", maximum=1.0, **_POSITIVE),
+        _h("learning_starts", learning_starts, "int", "env steps of uniform random actions first", minimum=0),
+        _h("net_arch", [256, 256], "net_arch", "hidden layer widths of actor and critics (ReLU)"),
+        _h("train_freq", 1, "int", "env steps collected between training phases", minimum=1),
+        _h("gradient_steps", 1, "int", "gradient steps per training phase", minimum=1),
+    )
+
+
+_TAIL: tuple[Hyperparameter, ...] = (
+    _h("device", None, "device", "torch device; None uses TrainContext.device (itself 'cpu' by default)"),
+    _h("verbose", 0, "int", "Stable-Baselines3 verbosity", choices=(0, 1, 2)),
+)
+
+SAC_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+    *_common(learning_rate=3e-4, learning_starts=1000),
+    _h("ent_coef", "auto", "ent_coef", "entropy coefficient α: 'auto' (learned, α₀ = 1), 'auto_<α₀>' or α"),
+    _h("target_entropy", "auto", "target_entropy", "entropy target of a learned α (nats); 'auto' = −A"),
+    *_TAIL,
+)
+"""SAC: the thesis's softlearning settings (lr 3e-4 for policy, Q and α; targets updated every step)."""
+
+TD3_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+    *_common(learning_rate=1e-3, learning_starts=10_000),
+    _h("action_noise_std", 0.1, "number", "std of the Gaussian exploration noise (0 = none)", minimum=0.0),
+    _h("target_policy_noise", 0.2, "number", "std of the target-policy smoothing noise", minimum=0.0),
+    _h("target_noise_clip", 0.5, "number", "clip of the target-policy smoothing noise", minimum=0.0),
+    _h("policy_delay", 2, "int", "critic updates per actor-and-targets update", minimum=1),
+    *_TAIL,
+)
+"""TD3: the thesis's settings; ``policy_delay`` 2 (see :class:`synbench_sb3.TD3Algorithm` for why)."""
+
+
+def defaults(table: tuple[Hyperparameter, ...]) -> dict[str, Any]:
+    """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
+    return {item.spec.name: copy.deepcopy(item.spec.default) for item in table}
+
+
+def resolve(table: tuple[Hyperparameter, ...], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
+    """Merge ``given`` over the defaults of ``table`` and validate every value.
+
+    Args:
+        table: the algorithm's hyperparameters.
+        given: values from a suite (may be partial or already merged with the defaults).
+        owner: who is configured, for messages, e.g. ``"algorithm 'sac'"``.
+
+    Returns:
+        A new dict with one (type-normalised) entry per hyperparameter.
+
+    Raises:
+        InvalidParameterError: for an unknown key (with a "did you mean" hint and the valid keys), a
+            value of the wrong type, or a value out of range.
+    """
+    valid = {item.spec.name: item for item in table}
+    unknown = sorted(set(given) - set(valid))
+    if unknown:
+        raise InvalidParameterError(
+            f"{owner}: unknown hyperparameter '{unknown[0]}'.{did_you_mean(unknown[0], valid)} "
+            f"Valid hyperparameters: {', '.join(sorted(valid))}."
+        )
+    resolved: dict[str, Any] = {}
+    for name, item in valid.items():
+        value = given.get(name, item.spec.default)
+        try:
+            converted = item.convert(value)
+        except TypeError:
+            raise InvalidParameterError(
+                f"{owner}: hyperparameter '{name}' must be {item.kind}{_range_words(item.spec)}; "
+                f"got {value!r} ({type(value).__name__})."
+            ) from None
+        resolved[name] = item.spec.check(converted, owner)  # numeric range / choices
+    return resolved
+
+
+def _range_words(spec: ParameterSpec) -> str:
+    words = spec.valid_values()
+    return "" if words == "any value" else f" ({words})"
