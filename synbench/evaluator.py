@@ -173,7 +173,9 @@ def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> 
     try:
         return plugins.algorithms.get(algo_name).resolve_hyperparameters(given)
     except InvalidParameterError as exc:
-        raise SuiteError(f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}") from None
+        raise SuiteError(
+            f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}"
+        ) from None
 
 
 def _check_compatible(
