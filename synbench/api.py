@@ -53,7 +53,7 @@ SIGNALS_KEY = "synbench"
 REQUIRED_SIGNALS = ("ctrl", "actuator_force", "actuator_velocity", "work", "qpos", "forward_velocity")
 OPTIONAL_SIGNALS = ("task_error", "contacts")
 
-Direction = Literal["higher", "lower"]
+Direction = Literal["higher", "lower", "neither"]
 
 
 # --------------------------------------------------------------------------------------------------
@@ -174,6 +174,9 @@ class AgentInfo:
         window: the synergy window of its task.
         tracked_site: name of the MuJoCo site a model-based controller tracks, or ``None``.
         gymnasium_id: the Gymnasium id under which ``gymnasium.make`` builds it, if any.
+        joint_pairs: named pairs of joints (from ``joint_names``) that coordination metrics use:
+            ``"joint_correlation"`` (arms: shoulder and elbow flexion) and ``"gait_phase"``
+            (quadrupeds: left and right thigh).
     """
 
     name: str
@@ -185,6 +188,7 @@ class AgentInfo:
     window: WindowSpec
     tracked_site: str | None = None
     gymnasium_id: str | None = None
+    joint_pairs: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
 
 @runtime_checkable
@@ -312,6 +316,8 @@ class EvaluationSettings:
             near-static (running tasks only).
         static_signal_std: a checkpoint whose source signal's std is below this is flagged.
         exclude_flagged: leave flagged checkpoints out of FSA/DSA/SEA.
+        energy_measure: the denominator of ``performance_energy``: ``"energy"`` (J),
+            ``"energy_ref"`` or ``"energy_index"``.
     """
 
     rollouts: int
@@ -325,6 +331,7 @@ class EvaluationSettings:
     static_distance: float
     static_signal_std: float
     exclude_flagged: bool
+    energy_measure: Literal["energy", "energy_ref", "energy_index"] = "energy"
 
 
 @runtime_checkable
@@ -333,7 +340,7 @@ class Metric(Protocol):
 
     Attributes:
         name: registered name (a column in tables and the JSON report).
-        direction: ``"higher"`` or ``"lower"`` is better.
+        direction: ``"higher"`` or ``"lower"`` is better, or ``"neither"`` for a descriptive metric.
         unit: unit of the value (``""`` for dimensionless).
         description: one line.
     """

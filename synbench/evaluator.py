@@ -228,6 +228,7 @@ def settings_for(cell: Cell, info: AgentInfo) -> EvaluationSettings:
         static_distance=ev["static_distance"],
         static_signal_std=ev["static_signal_std"],
         exclude_flagged=ev["exclude_flagged"],
+        energy_measure=ev.get("energy_measure", "energy"),
     )
 
 
@@ -347,6 +348,8 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
 
 
 RUN_LEVEL_FINALS = (
+    "joint_correlation",
+    "gait_phase",
     "performance",
     "performance_energy",
     "energy",

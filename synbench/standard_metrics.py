@@ -76,18 +76,36 @@ class Energy:
         return float(energy.work_from_steps(batch.work).mean())
 
 
+def energy_ref_per_rollout(batch: RolloutBatch, agent: AgentInfo) -> np.ndarray:
+    """The reference code's energy proxy per rollout, shape (R,): Σ|a|·|Δq|, or Σ Δq² for squat tasks."""
+    if agent.performance == "height_rms":
+        return energy.energy_ref_squat(batch.qpos)
+    return energy.energy_ref(batch.ctrl, batch.qpos)
+
+
+def energy_per_rollout(batch: RolloutBatch, agent: AgentInfo, measure: str) -> np.ndarray:
+    """Per-rollout ``energy`` (J), ``energy_ref`` or ``energy_index``, shape (R,)."""
+    if measure == "energy":
+        return energy.work_from_steps(batch.work)
+    if measure == "energy_ref":
+        return energy_ref_per_rollout(batch, agent)
+    if measure == "energy_index":
+        return energy.energy_index(batch.ctrl)
+    raise ValueError(f"energy measure must be 'energy', 'energy_ref' or 'energy_index', got {measure!r}")
+
+
 @dataclass(frozen=True)
 class EnergyRef:
-    """The reference code's energy proxy Σ_t Σ_j |a_j|·|Δq_j| (ctrl units × rad)."""
+    """The reference code's energy proxy Σ_t Σ_j |a_j|·|Δq_j| (ctrl units × rad); Σ Δq² for squat tasks."""
 
     name: str = "energy_ref"
     direction: Direction = "lower"
     unit: str = "ctrl·rad"
-    description: str = "reference-code proxy Σ|a|·|Δq| of applied ctrl and joint angles"
+    description: str = "reference-code proxy Σ|a|·|Δq| of ctrl and joint angles (squat tasks: Σ Δq²)"
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts."""
-        return float(energy.energy_ref(batch.ctrl, batch.qpos).mean())
+        return float(energy_ref_per_rollout(batch, agent).mean())
 
 
 @dataclass(frozen=True)
@@ -114,13 +132,16 @@ class PerformanceEnergy:
     description: str = "performance / energy (running tasks), per rollout then averaged"
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
-        """Mean over rollouts of distance / work; ``None`` for error-based tasks or zero work."""
+        """Mean over rollouts of distance / energy (``settings.energy_measure``).
+
+        ``None`` for error-based tasks (their index is ``ee_index``) or a zero energy.
+        """
         if agent.performance != "distance":
             return None
-        work = energy.work_from_steps(batch.work)
-        if np.any(work <= 0):
+        spent = energy_per_rollout(batch, agent, settings.energy_measure)
+        if np.any(spent <= 0):
             return None
-        return float(energy.performance_energy(performance_per_rollout(batch, agent), work).mean())
+        return float(energy.performance_energy(performance_per_rollout(batch, agent), spent).mean())
 
 
 @dataclass(frozen=True)
@@ -143,6 +164,57 @@ class EEIndex:
         return float(energy.ee_index(rms, work).mean())
 
 
+def _pair_indices(agent: AgentInfo, key: str) -> tuple[int, int] | None:
+    pair = agent.joint_pairs.get(key)
+    if pair is None:
+        return None
+    names = list(agent.joint_names)
+    return names.index(pair[0]), names.index(pair[1])
+
+
+@dataclass(frozen=True)
+class JointCorrelation:
+    """Pearson r of the two joints named by the agent's ``joint_pairs["joint_correlation"]`` (arms)."""
+
+    name: str = "joint_correlation"
+    direction: Direction = "higher"
+    unit: str = ""
+    description: str = "Pearson r of shoulder and elbow flexion angles over each rollout (arms)"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts; ``None`` without a declared pair or for a constant angle."""
+        pair = _pair_indices(agent, "joint_correlation")
+        if pair is None:
+            return None
+        try:
+            r = energy.joint_correlation(batch.qpos[:, 1:, pair[0]], batch.qpos[:, 1:, pair[1]])
+        except ValueError:
+            return None
+        return float(np.mean(r))
+
+
+@dataclass(frozen=True)
+class GaitPhase:
+    """Correlation of the left and right thigh signals: +1 gallop, −1 trot (descriptive, no direction)."""
+
+    name: str = "gait_phase"
+    direction: Direction = "neither"
+    unit: str = ""
+    description: str = "Pearson r of left and right thigh source signals (+1 gallop, −1 trot)"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts; ``None`` without a declared pair or for a constant signal."""
+        pair = _pair_indices(agent, "gait_phase")
+        if pair is None:
+            return None
+        signal = batch.signal(settings.signal)
+        try:
+            r = energy.gait_phase(signal[:, :, pair[0]], signal[:, :, pair[1]])
+        except ValueError:
+            return None
+        return float(np.mean(r))
+
+
 STANDARD_METRICS = (
     Performance(),
     Return(),
@@ -151,4 +223,6 @@ STANDARD_METRICS = (
     EnergyIndex(),
     PerformanceEnergy(),
     EEIndex(),
+    JointCorrelation(),
+    GaitPhase(),
 )

@@ -86,6 +86,9 @@ class Evaluation(_Strict):
         0.01, ge=0, description="Flag a checkpoint whose windowed source signal std is below this."
     )
     exclude_flagged: bool = Field(False, description="Leave flagged checkpoints out of FSA/DSA/SEA.")
+    energy_measure: Literal["energy", "energy_ref", "energy_index"] = Field(
+        "energy", description="Denominator of performance_energy: energy (J), energy_ref or energy_index."
+    )
     seed: int = Field(1_000_003, description="Seed offset of the evaluation envs (separate from training).")
 
     @model_validator(mode="after")

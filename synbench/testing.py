@@ -187,6 +187,22 @@ class FakeAlgorithm:
             context.on_checkpoint(step, ScriptedPolicy(params["amplitude"] * max(progress, 0.05) * base))
 
 
+def _check_step_signals(signals: Mapping[str, Any], joints: int) -> None:
+    for key in REQUIRED_SIGNALS:
+        assert key in signals, f"signal '{key}' missing from info['{SIGNALS_KEY}']"
+        value = np.asarray(signals[key], dtype=float)
+        assert np.all(np.isfinite(value)), f"signal '{key}' is not finite: {value}"
+        expected = () if key in ("work", "forward_velocity") else (joints,)
+        assert value.shape == expected, f"signal '{key}' has shape {value.shape}, expected {expected}"
+    assert float(signals["work"]) >= 0.0, f"signal 'work' is negative: {signals['work']}"
+    for key in OPTIONAL_SIGNALS:
+        if key in signals:
+            value = np.asarray(signals[key], float)
+            assert value.ndim == 1 and np.all(np.isfinite(value)), (
+                f"signal '{key}' must be finite, shape (n,)"
+            )
+
+
 def check_agent_signals(agent: Any, params: Mapping[str, Any] | None = None, steps: int = 5) -> None:
     """Assert that an agent's env reports every required signal, finite and with the right shapes.
 
@@ -204,14 +220,79 @@ def check_agent_signals(agent: Any, params: Mapping[str, Any] | None = None, ste
     for _ in range(steps):
         _, _, _, _, step_info = env.step(np.zeros(joints))
         assert SIGNALS_KEY in step_info, f"step info lacks '{SIGNALS_KEY}' (see synbench.api)"
+        _check_step_signals(step_info[SIGNALS_KEY], joints)
+    env.close()
+
+
+def _check_info(agent: Any, info: AgentInfo) -> None:
+    joints = len(info.actuator_names)
+    assert joints >= 1, f"agent '{agent.name}': actuator_names is empty"
+    assert len(info.joint_names) == joints, (
+        f"agent '{agent.name}': {len(info.joint_names)} joint_names but {joints} actuator_names"
+    )
+    assert info.dt > 0, f"agent '{agent.name}': dt must be > 0 s, got {info.dt}"
+    assert info.performance in ("distance", "tracking_rms", "height_rms"), (
+        f"agent '{agent.name}': unknown performance kind {info.performance!r}"
+    )
+    window = info.window
+    if window.kind == "distance":
+        assert window.distance and window.distance > 0, f"agent '{agent.name}': distance window needs D > 0"
+    else:
+        assert window.length and window.length >= 1, f"agent '{agent.name}': fixed window needs a length"
+    for key, pair in info.joint_pairs.items():
+        for joint in pair:
+            assert joint in info.joint_names, (
+                f"agent '{agent.name}': joint_pairs['{key}'] names unknown {joint!r}"
+            )
+
+
+def _rollout(env: Any, seed: int, actions: np.ndarray) -> list[Any]:
+    obs, _ = env.reset(seed=seed)
+    trace = [np.asarray(obs, float).copy()]
+    for action in actions:
+        obs, reward, _, _, step_info = env.step(action)
         signals = step_info[SIGNALS_KEY]
-        for key in REQUIRED_SIGNALS:
-            assert key in signals, f"signal '{key}' missing from info['{SIGNALS_KEY}']"
-            value = np.asarray(signals[key], dtype=float)
-            assert np.all(np.isfinite(value)), f"signal '{key}' is not finite: {value}"
-            expected = () if key in ("work", "forward_velocity") else (joints,)
-            assert value.shape == expected, f"signal '{key}' has shape {value.shape}, expected {expected}"
-        for key in OPTIONAL_SIGNALS:
-            if key in signals:
-                assert np.all(np.isfinite(np.asarray(signals[key], float))), f"signal '{key}' is not finite"
+        trace += [
+            np.asarray(obs, float).copy(),
+            float(reward),
+            *(np.asarray(signals[k], float).copy() for k in REQUIRED_SIGNALS),
+        ]
+    return trace
+
+
+def check_agent(agent: Any, params: Mapping[str, Any] | None = None, steps: int = 20) -> None:
+    """Conformance check for an agent plugin, for its authors' own tests.
+
+    Checks: the parameters resolve; ``info`` is consistent (actuator and joint names, dt, window,
+    performance kind, joint pairs); the action dimension matches ``actuator_names``; every step reports
+    the required signals, finite and shaped (and ``task_error`` where the performance is an error);
+    a reset with the same seed reproduces the same rollout exactly, and another seed changes it.
+
+    Args:
+        agent: an object following :class:`synbench.api.Agent`.
+        params: parameter values to check (defaults where omitted).
+        steps: env steps per checked rollout.
+
+    Raises:
+        AssertionError: with a message naming what is wrong.
+    """
+    resolved = resolve_parameters(agent.parameters(), params or {}, f"agent '{agent.name}'")
+    info = agent.info(resolved)
+    _check_info(agent, info)
+    check_agent_signals(agent, resolved, steps=min(steps, 5))
+    env = agent.make_env(resolved)
+    joints = len(info.actuator_names)
+    _, step_info = env.reset(seed=3)[0], env.step(np.zeros(joints))[4]
+    if info.performance != "distance":
+        assert "task_error" in step_info[SIGNALS_KEY], (
+            f"agent '{agent.name}': performance '{info.performance}' needs a 'task_error' signal"
+        )
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, size=(steps, joints))
+    first, second = _rollout(env, 7, actions), _rollout(env, 7, actions)
+    for a, b in zip(first, second, strict=True):
+        assert np.array_equal(a, b), f"agent '{agent.name}': the same seed gave a different rollout"
+    other = _rollout(env, 8, actions)
+    assert not all(np.array_equal(a, b) for a, b in zip(first, other, strict=True)), (
+        f"agent '{agent.name}': different seeds gave identical rollouts (is reset seeding ignored?)"
+    )
     env.close()

@@ -36,21 +36,21 @@ def mean_sd(summary: Mapping[str, Any]) -> str:
 
 def column_title(table: Mapping[str, Any], column: str, units: Mapping[str, str]) -> str:
     """Column heading with an arrow for the better direction."""
-    arrow = "↑" if table["directions"].get(column) == "higher" else "↓"
+    arrow = {"higher": "↑", "lower": "↓"}.get(table["directions"].get(column), "")
     label = LABELS.get(column, column)
     if column == "performance":
         unit = units.get(column, "")
         label = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}.get(
             table.get("performance_kind"), "performance"
         ) + (f" [{unit}]" if unit else "")
-    return f"{label} {arrow}"
+    return f"{label} {arrow}".rstrip()
 
 
 def best_rows(table: Mapping[str, Any], column: str) -> set[int]:
     """Indices of the rows with the best mean in ``column``."""
     means = [(i, r["metrics"][column]["mean"]) for i, r in enumerate(table["rows"])]
     means = [(i, m) for i, m in means if m is not None]
-    if len(means) < 2:
+    if len(means) < 2 or table["directions"].get(column) not in ("higher", "lower"):
         return set()
     pick = max if table["directions"].get(column) == "higher" else min
     best = pick(m for _, m in means)
