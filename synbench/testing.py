@@ -296,3 +296,90 @@ def check_agent(agent: Any, params: Mapping[str, Any] | None = None, steps: int 
         f"agent '{agent.name}': different seeds gave identical rollouts (is reset seeding ignored?)"
     )
     env.close()
+
+
+def check_algorithm(
+    algorithm: Any,
+    agent: Any | None = None,
+    params: Mapping[str, Any] | None = None,
+    checkpoints: tuple[int, ...] = (100, 200),
+    hyperparameters: Mapping[str, Any] | None = None,
+    workdir: Path | None = None,
+) -> list[int]:
+    """Conformance check for an algorithm plugin, for its authors' own tests.
+
+    Trains ``algorithm`` on ``agent`` (default :class:`FakeAgent`) for ``checkpoints[-1]`` env steps and
+    checks: hyperparameters resolve and unknown ones are refused; ``on_checkpoint`` is called exactly at
+    the requested env steps (once, at step 0, for an algorithm with ``needs_training = False``); every
+    policy returns, deterministically, a finite action of shape (A,) inside the action bounds.
+
+    Args:
+        algorithm: an object following :class:`synbench.api.Algorithm`.
+        agent: the agent to train on (a real one for algorithms that need Gymnasium spaces).
+        params: the agent's parameters.
+        checkpoints: the schedule, in env steps.
+        hyperparameters: overrides of the algorithm's defaults (e.g. a small ``learning_starts``).
+        workdir: scratch directory (a temporary one by default).
+
+    Returns:
+        The env steps at which the algorithm called back.
+
+    Raises:
+        AssertionError: with a message naming what is wrong.
+    """
+    import tempfile
+
+    from synbench.errors import InvalidParameterError
+
+    agent = agent or FakeAgent()
+    resolved = resolve_parameters(agent.parameters(), params or {}, f"agent '{agent.name}'")
+    info = agent.info(resolved)
+    hyper = algorithm.resolve_hyperparameters(dict(hyperparameters or {}))
+    try:
+        algorithm.resolve_hyperparameters({"no_such_hyperparameter_x": 1})
+    except InvalidParameterError:
+        pass
+    else:
+        raise AssertionError(f"algorithm '{algorithm.name}' accepted an unknown hyperparameter")
+    probe = agent.make_env(resolved)
+    reason = algorithm.incompatibility(info, probe)
+    assert reason is None, f"algorithm '{algorithm.name}' says it cannot drive agent '{agent.name}': {reason}"
+    low, high = np.asarray(probe.action_space.low, float), np.asarray(probe.action_space.high, float)
+    observations = [np.asarray(probe.reset(seed=s)[0]) for s in (0, 1)]
+    probe.close()
+    schedule = tuple(checkpoints) if algorithm.needs_training else (0,)
+    seen: list[int] = []
+
+    def on_checkpoint(step: int, policy: Any) -> None:
+        seen.append(int(step))
+        for obs in observations:
+            action = np.asarray(policy.act(obs), dtype=float)
+            where = f"algorithm '{algorithm.name}', checkpoint at {step} env steps"
+            assert action.shape == low.shape, (
+                f"{where}: policy returned shape {action.shape}, expected {low.shape}"
+            )
+            assert np.all(np.isfinite(action)), f"{where}: policy returned a non-finite action {action}"
+            assert np.all(action >= low - 1e-6) and np.all(action <= high + 1e-6), (
+                f"{where}: policy returned {action} outside the action bounds [{low}, {high}]"
+            )
+            again = np.asarray(policy.act(obs), dtype=float)
+            assert np.array_equal(action, again), f"{where}: policy is not deterministic"
+
+    with tempfile.TemporaryDirectory() as tmp:
+        context = TrainContext(
+            make_env=lambda: agent.make_env(resolved),
+            agent=info,
+            total_steps=schedule[-1],
+            checkpoints=schedule,
+            seed=0,
+            hyperparameters=hyper,
+            workdir=Path(workdir or tmp),
+            num_threads=1,
+            on_checkpoint=on_checkpoint,
+        )
+        algorithm.train(context)
+    assert seen == list(schedule), (
+        f"algorithm '{algorithm.name}' called back at env steps {seen}, "
+        f"but the schedule asked for {list(schedule)}"
+    )
+    return seen
