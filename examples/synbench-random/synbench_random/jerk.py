@@ -1,0 +1,23 @@
+"""The ``action_jerk`` metric: how abruptly the applied control changes from step to step."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from synbench import AgentInfo, EvaluationSettings, RolloutBatch
+
+
+class ActionJerk:
+    """Mean over rollouts of mean_t ‖ctrl_{t+1} − ctrl_t‖² (ctrl units² per step²); lower is smoother."""
+
+    name = "action_jerk"
+    direction = "lower"
+    unit = "ctrl²"
+    description = "mean squared step-to-step change of the applied control"
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """``batch.ctrl`` has shape (R, T, J); returns a float, or ``None`` for rollouts of one step."""
+        if batch.n_steps < 2:
+            return None
+        change = np.diff(batch.ctrl, axis=1)
+        return float(np.mean(np.sum(change**2, axis=2)))
