@@ -93,7 +93,7 @@ def test_entry_point_and_hook_register_the_agent():
     manager.check_pending()
     registered = []
     manager.hook.register_agents(register=registered.append)
-    assert registered == [HALFCHEETAH]
+    assert HALFCHEETAH in registered
     assert isinstance(HALFCHEETAH, Agent)
 
 
@@ -101,7 +101,7 @@ def test_agent_info():
     info = HALFCHEETAH.info({})
     assert isinstance(info, AgentInfo)
     assert info.name == HALFCHEETAH.name == "halfcheetah"
-    assert info.params == {"mass_scale": 1.0}
+    assert info.params == {"mass_scale": 1.0, "dof": 6, "task": "run"}
     assert info.actuator_names == ("bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot")
     assert info.joint_names == info.actuator_names
     assert info.dt == 0.05
@@ -109,8 +109,8 @@ def test_agent_info():
     assert info.window == WindowSpec(kind="distance", start=200, distance=25.0)
     assert info.tracked_site is None
     assert info.gymnasium_id == ENV_ID
-    assert HALFCHEETAH.info({"mass_scale": 2.0}).params == {"mass_scale": 2.0}
-    assert [p.name for p in HALFCHEETAH.parameters()] == ["mass_scale"]
+    assert HALFCHEETAH.info({"mass_scale": 2.0}).params == {"mass_scale": 2.0, "dof": 6, "task": "run"}
+    assert [p.name for p in HALFCHEETAH.parameters()] == ["mass_scale", "dof", "task"]
 
 
 def test_agent_info_matches_the_model(env):
@@ -395,7 +395,7 @@ def test_gymnasium_make_validates_its_kwargs():
     with pytest.raises(InvalidParameterError, match=r"'mass_scale'.*valid: > 0"):
         gymnasium.make(ENV_ID, mass_scale=-1)
     with pytest.raises(
-        InvalidParameterError, match=r"unknown parameter 'masscale'.*Valid parameters: mass_scale"
+        InvalidParameterError, match=r"unknown parameter 'masscale'.*Valid parameters: dof, mass_scale, task"
     ):
         gymnasium.make(ENV_ID, masscale=2.0)
 

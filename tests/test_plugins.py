@@ -37,7 +37,7 @@ def test_first_party_plugins_load_through_entry_points():
     assert {"performance", "energy", "energy_index"} <= set(plugins.metrics.names())
     sb3 = plugins.statuses["sb3"]
     assert (sb3.status, sb3.distribution) == ("ok", "synbench")
-    assert sb3.version and sb3.registered["algorithms"] == ["sac", "td3"]
+    assert sb3.version and sb3.registered["algorithms"] == ["sac", "td3", "sb3-ppo"]
     assert plugins.algorithms.plugin_of("sac") == "sb3"
 
 
@@ -115,7 +115,7 @@ def test_cli_lists_plugins_with_versions_and_broken_ones(tmp_path):
     assert listed["mujoco"]["registered"]["agents"] == ["halfcheetah"]
     assert listed["broken"]["status"] == "broken"
     table = run_cli("plugins", pythonpath=site)
-    assert table.returncode == 0 and "broken" in table.stdout and "sac, td3" in table.stdout
+    assert table.returncode == 0 and "broken" in table.stdout and "sac, td3, sb3-ppo" in table.stdout
 
 
 def test_fake_agent_passes_the_signal_check():

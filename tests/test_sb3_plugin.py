@@ -120,14 +120,14 @@ def disturb(policy: Policy, obs_shape: tuple[int, ...]) -> None:
 # --------------------------------------------------------------------------------------------------
 # Registration and import cost
 # --------------------------------------------------------------------------------------------------
-def test_registers_sac_and_td3_through_pluggy() -> None:
+def test_registers_sac_td3_and_ppo_through_pluggy() -> None:
     manager = pluggy.PluginManager(synbench.hookspecs.PROJECT)
     manager.add_hookspecs(synbench.hookspecs)
     manager.register(synbench_sb3)
     manager.check_pending()
     registered: list[object] = []
     manager.hook.register_algorithms(register=registered.append)
-    assert [a.name for a in registered] == ["sac", "td3"]
+    assert [a.name for a in registered] == ["sac", "td3", "sb3-ppo"]
     for algorithm in registered:
         assert isinstance(algorithm, Algorithm)
         assert algorithm.needs_training is True
@@ -331,3 +331,18 @@ def test_td3_on_halfcheetah_checkpoints_and_isolation(tmp_path: Path) -> None:
     assert loaded.policy_delay == 2 and loaded.target_policy_noise == 0.2 and loaded.target_noise_clip == 0.5
     assert loaded.action_noise is not None
     np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], runs[True].actions[-1])
+
+
+def test_sb3_ppo_hands_out_checkpoints_at_the_requested_env_steps():
+    from synbench.plugins import load_plugins
+    from synbench.testing import check_algorithm
+
+    plugins = load_plugins()
+    ppo = plugins.algorithms.get("sb3-ppo")
+    steps = check_algorithm(
+        ppo,
+        plugins.agents.get("halfcheetah"),
+        checkpoints=(0, 96, 200),
+        hyperparameters={"n_steps": 64, "batch_size": 32, "n_epochs": 1},
+    )
+    assert steps == [0, 96, 200]

@@ -25,6 +25,7 @@ import numpy as np
 from synbench.api import AgentInfo, ParameterSpec, TrainContext
 from synbench.errors import SynbenchError
 from synbench_sb3.hyperparameters import (
+    PPO_HYPERPARAMETERS,
     SAC_HYPERPARAMETERS,
     TD3_HYPERPARAMETERS,
     Hyperparameter,
@@ -37,13 +38,14 @@ if TYPE_CHECKING:  # pragma: no cover
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 
-class _SB3OffPolicy:
-    """What SAC and TD3 share: hyperparameter handling, compatibility and the training loop."""
+class _SB3Algorithm:
+    """What the SB3 algorithms share: hyperparameter handling, compatibility and the training loop."""
 
     name: ClassVar[str]
     description: ClassVar[str]
     needs_training: ClassVar[bool] = True
     _table: ClassVar[tuple[Hyperparameter, ...]]
+    _emitter: ClassVar[str] = "CheckpointEmitter"
 
     def default_hyperparameters(self) -> dict[str, Any]:
         """Hyperparameters a suite may override, with their defaults (a fresh dict on every call)."""
@@ -97,7 +99,7 @@ class _SB3OffPolicy:
 
         import torch
 
-        from synbench_sb3.checkpoints import CheckpointEmitter
+        from synbench_sb3 import checkpoints as emitters
 
         previous_threads = torch.get_num_threads()
         torch.set_num_threads(context.num_threads)
@@ -108,7 +110,7 @@ class _SB3OffPolicy:
                 raise SynbenchError(reason)
             device = hyperparameters["device"] or context.device
             model = self._build(env, hyperparameters, context.seed, device)
-            emitter = CheckpointEmitter(checkpoints, context.on_checkpoint)
+            emitter = getattr(emitters, self._emitter)(checkpoints, context.on_checkpoint)
             model.learn(total_timesteps=context.total_steps, callback=emitter)
         finally:
             env.close()
@@ -148,7 +150,7 @@ class _SB3OffPolicy:
         }
 
 
-class SACAlgorithm(_SB3OffPolicy):
+class SACAlgorithm(_SB3Algorithm):
     """Soft Actor-Critic (Stable-Baselines3), with the thesis's hyperparameters.
 
     Twin Q critics, tanh-squashed Gaussian actor, entropy coefficient α learned with lr ``learning_rate``
@@ -171,7 +173,7 @@ class SACAlgorithm(_SB3OffPolicy):
         )
 
 
-class TD3Algorithm(_SB3OffPolicy):
+class TD3Algorithm(_SB3Algorithm):
     """Twin Delayed DDPG (Stable-Baselines3), with the thesis's hyperparameters.
 
     Exploration adds N(0, ``action_noise_std``²) to the normalised action (clipped to [-1, 1]); target
@@ -203,6 +205,45 @@ class TD3Algorithm(_SB3OffPolicy):
             target_policy_noise=hyperparameters["target_policy_noise"],
             target_noise_clip=hyperparameters["target_noise_clip"],
             policy_delay=hyperparameters["policy_delay"],
+        )
+
+
+class PPOAlgorithm(_SB3Algorithm):
+    """Proximal Policy Optimisation (Stable-Baselines3) with SB3's defaults, one env.
+
+    On-policy: checkpoints are handed out during rollout collection, at exactly the requested env step,
+    with the policy of the latest update. Same training loop, seeding and RNG isolation as SAC and TD3.
+    """
+
+    name: ClassVar[str] = "sb3-ppo"
+    description: ClassVar[str] = "Proximal Policy Optimisation (Stable-Baselines3 defaults)"
+    _table = PPO_HYPERPARAMETERS
+    _emitter: ClassVar[str] = "OnPolicyCheckpointEmitter"
+
+    def _build(self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str) -> Any:
+        from gymnasium import spaces
+        from stable_baselines3 import PPO
+
+        keys = (
+            "learning_rate",
+            "n_steps",
+            "batch_size",
+            "n_epochs",
+            "gamma",
+            "gae_lambda",
+            "clip_range",
+            "ent_coef",
+            "vf_coef",
+            "max_grad_norm",
+            "verbose",
+        )
+        return PPO(
+            "MultiInputPolicy" if isinstance(env.observation_space, spaces.Dict) else "MlpPolicy",
+            env,
+            **{key: hyperparameters[key] for key in keys},
+            policy_kwargs={"net_arch": hyperparameters["net_arch"]},
+            seed=seed,
+            device=device,
         )
 
 

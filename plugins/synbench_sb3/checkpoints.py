@@ -183,3 +183,20 @@ class CheckpointEmitter(BaseCallback):
                 policy.expire()
             self.emitted.append(step)
         self._pending.clear()
+
+
+class OnPolicyCheckpointEmitter(CheckpointEmitter):
+    """For on-policy algorithms (PPO): hands out checkpoint N at env step N, during rollout collection.
+
+    The policy does not change while a rollout is collected, so the policy that acted at env step N is
+    exactly the one trained on the rollouts completed before it; waiting for the next rollout start
+    would hand out a policy updated on up to ``n_steps`` more env steps under the label N.
+    """
+
+    def _on_rollout_start(self) -> None:
+        """Nothing to do: checkpoints are emitted as soon as their step is reached."""
+
+    def _on_step(self) -> bool:
+        self._collect()
+        self._emit()
+        return True

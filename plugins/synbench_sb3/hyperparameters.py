@@ -170,6 +170,23 @@ TD3_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 """TD3: the thesis's settings; ``policy_delay`` 2 (see :class:`synbench_sb3.TD3Algorithm` for why)."""
 
 
+PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+    _h("learning_rate", 3e-4, "number", "Adam step size", **_POSITIVE),
+    _h("n_steps", 2048, "int", "env steps collected per update (one env)", minimum=2),
+    _h("batch_size", 64, "int", "minibatch size", minimum=2),
+    _h("n_epochs", 10, "int", "passes over each rollout", minimum=1),
+    _h("gamma", 0.99, "number", "discount factor per env step", minimum=0.0, maximum=1.0),
+    _h("gae_lambda", 0.95, "number", "GAE λ", minimum=0.0, maximum=1.0),
+    _h("clip_range", 0.2, "number", "PPO clip range", **_POSITIVE),
+    _h("ent_coef", 0.0, "number", "entropy bonus coefficient", minimum=0.0),
+    _h("vf_coef", 0.5, "number", "value-loss coefficient", minimum=0.0),
+    _h("max_grad_norm", 0.5, "number", "gradient clipping norm", **_POSITIVE),
+    _h("net_arch", [64, 64], "net_arch", "hidden layer widths of policy and value networks (tanh)"),
+    *_TAIL,
+)
+"""SB3 PPO: Stable-Baselines3's own defaults (its MuJoCo benchmarks' starting point)."""
+
+
 def defaults(table: tuple[Hyperparameter, ...]) -> dict[str, Any]:
     """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
     return {item.spec.name: copy.deepcopy(item.spec.default) for item in table}
