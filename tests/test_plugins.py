@@ -112,7 +112,7 @@ def test_cli_lists_plugins_with_versions_and_broken_ones(tmp_path):
     assert result.returncode == 0, result.stderr
     listed = {entry["name"]: entry for entry in json.loads(result.stdout)}
     assert listed["sb3"]["status"] == "ok" and listed["sb3"]["version"]
-    assert listed["mujoco"]["registered"]["agents"] == ["halfcheetah"]
+    assert "halfcheetah" in listed["mujoco"]["registered"]["agents"]
     assert listed["broken"]["status"] == "broken"
     table = run_cli("plugins", pythonpath=site)
     assert table.returncode == 0 and "broken" in table.stdout and "sac, td3, sb3-ppo" in table.stdout

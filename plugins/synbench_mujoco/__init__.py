@@ -22,6 +22,7 @@ __all__ = ["GYMNASIUM_IDS", "register_agents", "register_gymnasium_ids"]
 
 GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
     "synbench/HalfCheetah-v0": ("synbench_mujoco.halfcheetah:make_gymnasium_env", 1000),
+    "synbench/Ant-v0": ("synbench_mujoco.ant:make_gymnasium_env", 1000),
 }
 """Gymnasium id → (entry point, ``max_episode_steps``) for every env this plugin registers."""
 
@@ -38,9 +39,11 @@ def register_gymnasium_ids() -> None:
 @hookimpl
 def register_agents(register) -> None:
     """Register the plugin's agents (imports the robot modules, hence ``mujoco``)."""
+    from synbench_mujoco.ant import ANT
     from synbench_mujoco.halfcheetah import HALFCHEETAH
 
     register(HALFCHEETAH)
+    register(ANT)
 
 
 register_gymnasium_ids()

@@ -45,11 +45,13 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     """A robot and task on a MuJoCo model compiled from a spec; reports synbench's signals every step.
 
     Subclasses implement :meth:`_get_obs` and :meth:`_reward`, and may override :meth:`_ctrl_from_action`
-    (e.g. gait mirroring), :meth:`_reset_state`, :meth:`_terminated` and :meth:`_extra_signals`.
+    (e.g. gait mirroring), :meth:`_before_substeps` (e.g. a reward computed before the simulation, a
+    moving target), :meth:`_reset_state`, :meth:`_terminated` and :meth:`_extra_signals`.
 
-    Per step: ``action`` (shape ``(A,)``, ``A == model.nu``) → ctrl → ``frame_skip`` calls of ``mj_step``,
-    recording each substep's actuator force and velocity → observation, reward, info. Episodes are
-    truncated by Gymnasium's ``TimeLimit`` (added by ``gymnasium.make``), never by the env itself.
+    Per step: ``action`` (shape ``(A,)``, ``A == model.nu``) → ctrl → :meth:`_before_substeps` →
+    ``frame_skip`` calls of ``mj_step``, recording each substep's actuator force and velocity → (if
+    :attr:`refresh_kinematics`) positions recomputed at the new state → observation, reward, info. Episodes
+    are truncated by Gymnasium's ``TimeLimit`` (added by ``gymnasium.make``), never by the env itself.
 
     Attributes:
         mj_spec: the spec the model was compiled from (variants edit a spec, never the XML).
@@ -60,9 +62,22 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         init_qvel: zeros, shape ``(nv,)``.
         actuator_names: actuator names in action-index order, length ``J``.
         joint_names: the joint each actuator drives, same order.
+        actuated_qpos_index: ``qpos`` address of each actuated joint, actuator order, int array ``(J,)``
+            (read-only), so ``data.qpos[actuated_qpos_index]`` are the joint angles (rad).
+        actuated_dof_index: ``qvel`` (dof) address of each actuated joint, actuator order, int array
+            ``(J,)`` (read-only): ``data.qvel[actuated_dof_index]`` (rad/s), and the Jacobian columns
+            ``jac[:, actuated_dof_index]`` of those joints.
+        actuator_gear: gear of each actuator, ``(J,)`` (read-only): joint torque (N·m) per unit ctrl.
+        tracked_site_id: id of the MuJoCo site a model-based controller tracks (e.g. a fingertip), or
+            ``None`` for robots without one.
+        refresh_kinematics: class attribute; if true, every step ends with ``mj_kinematics`` and
+            ``mj_comPos`` at the state after the step, so that ``data.xpos``, ``data.site_xpos`` and
+            Jacobians (``mujoco.mj_jacSite``) describe that state. By default they are left as ``mj_step``
+            leaves them (computed at the state before its last substep), as in Gymnasium.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
+    refresh_kinematics: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -71,6 +86,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         frame_skip: int,
         forward_joint: str | None,
         reset_noise_scale: float = 0.1,
+        tracked_site: str | None = None,
         render_mode: str | None = None,
         camera: str | int = -1,
         width: int = 480,
@@ -85,6 +101,8 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
                 position of the root; ``None`` for a fixed-base robot (forward velocity reported as 0).
             reset_noise_scale: half-width of the uniform qpos noise (rad or m) and standard deviation of
                 the normal qvel noise (rad/s or m/s) at reset, as in Gymnasium's v5 envs.
+            tracked_site: name of the site a model-based controller tracks (sets ``tracked_site_id``), or
+                ``None``.
             render_mode: ``None`` or ``"rgb_array"``.
             camera: camera name or id for ``"rgb_array"`` (-1: the free camera).
             width: image width in pixels.
@@ -93,6 +111,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         Raises:
             ValueError: an unsupported render mode, ``frame_skip < 1``, an actuator that does not drive one
                 hinge or slide joint, or a ``forward_joint`` that is not a slide or free joint.
+            KeyError: ``forward_joint`` or ``tracked_site`` names no joint or site of the model.
         """
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -115,6 +134,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
         self._init_actuators()
         self._init_forward_joint(forward_joint)
+        self.tracked_site_id = None if tracked_site is None else int(self.model.site(tracked_site).id)
         # Views into MjData (fixed buffers), looked up once instead of on every step.
         self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         self._data_force, self._data_velocity = self.data.actuator_force, self.data.actuator_velocity
@@ -154,6 +174,11 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self._actuated_qpos = model.jnt_qposadr[joints].astype(np.intp)
         self._actuated_dof = model.jnt_dofadr[joints].astype(np.intp)
         self._gear = model.actuator_gear[:, 0].copy()
+        for array in (self._actuated_qpos, self._actuated_dof, self._gear):
+            array.flags.writeable = False
+        self.actuated_qpos_index = self._actuated_qpos
+        self.actuated_dof_index = self._actuated_dof
+        self.actuator_gear = self._gear
         clamped = not model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL)
         limited = model.actuator_ctrllimited.astype(bool) & clamped
         self._ctrl_low = np.where(limited, model.actuator_ctrlrange[:, 0], -np.inf)
@@ -229,6 +254,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             )
         ctrl = self._ctrl_from_action(action)
         self._ctrl[:] = ctrl
+        self._before_substeps(action)
         qpos, qvel = self._qpos, self._qvel
         x_before = 0.0 if self._forward_qpos is None else qpos[self._forward_qpos]
 
@@ -240,6 +266,9 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             # started from: their product is the power that acted over the substep.
             multiply(data_force, data_velocity, power_row)
         work = np.abs(self._power_flat, self._power_flat).dot(self._ones) * self._timestep
+        if self.refresh_kinematics:
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
 
         if self._forward_qpos is None:
             x_after = x_velocity = forward_velocity = np.float64(0.0)
@@ -299,6 +328,17 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def _ctrl_from_action(self, action: np.ndarray) -> np.ndarray:
         """Map an action to the ctrl written to ``data.ctrl`` (shape ``(nu,)``); identity by default."""
         return action
+
+    def _before_substeps(self, action: np.ndarray) -> None:
+        """Called by :meth:`step` after the ctrl is written and before the substeps; nothing by default.
+
+        ``self.data`` still holds the state before the step (with the kinematics of that state where
+        :attr:`refresh_kinematics` is set, or after a reset), so a reward that the task computes before
+        the simulation, or a target that moves once per step, belongs here.
+
+        Args:
+            action: the action as given to :meth:`step`, float64, shape ``(A,)``.
+        """
 
     def _reset_state(self) -> None:
         """Write the initial ``qpos``/``qvel`` into ``self.data``, drawing from ``self.np_random``.
