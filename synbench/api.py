@@ -216,7 +216,12 @@ class Agent(Protocol):
 # --------------------------------------------------------------------------------------------------
 @runtime_checkable
 class Policy(Protocol):
-    """A frozen, deterministic policy handed out at a checkpoint."""
+    """A frozen, deterministic policy handed out at a checkpoint.
+
+    A model-based controller (e.g. the PD baseline) that needs the plant's state beyond the observation
+    may also define ``observe_env(env)``: the rollout collector calls it with the evaluation env after
+    every reset, before the first ``act``; the policy may then read (never write) the env's state.
+    """
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         """Map one observation of shape (obs_dim,) to one action of shape (A,), deterministically."""

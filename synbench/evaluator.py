@@ -266,6 +266,9 @@ class RolloutCollector:
 
     def _one(self, policy: Policy, seed: int) -> dict[str, list[Any]]:
         obs, reset_info = self.env.reset(seed=seed)
+        observe = getattr(policy, "observe_env", None)
+        if observe is not None:  # a model-based controller reads the plant's state (see api.Policy)
+            observe(self.env)
         record: dict[str, list[Any]] = {k: [] for k in ("action", "reward", *REQUIRED_SIGNALS)}
         reset_qpos = reset_info.get(SIGNALS_KEY, {}).get("qpos")
         optional: dict[str, list[Any]] = {}

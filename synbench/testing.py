@@ -345,14 +345,16 @@ def check_algorithm(
     reason = algorithm.incompatibility(info, probe)
     assert reason is None, f"algorithm '{algorithm.name}' says it cannot drive agent '{agent.name}': {reason}"
     low, high = np.asarray(probe.action_space.low, float), np.asarray(probe.action_space.high, float)
-    observations = [np.asarray(probe.reset(seed=s)[0]) for s in (0, 1)]
-    probe.close()
+    probe_states = [np.asarray(probe.reset(seed=s)[0]) for s in (0, 1)]
     schedule = tuple(checkpoints) if algorithm.needs_training else (0,)
     seen: list[int] = []
 
     def on_checkpoint(step: int, policy: Any) -> None:
         seen.append(int(step))
-        for obs in observations:
+        for seed, obs in zip((0, 1), probe_states, strict=True):
+            probe.reset(seed=seed)
+            if hasattr(policy, "observe_env"):
+                policy.observe_env(probe)
             action = np.asarray(policy.act(obs), dtype=float)
             where = f"algorithm '{algorithm.name}', checkpoint at {step} env steps"
             assert action.shape == low.shape, (
@@ -377,7 +379,10 @@ def check_algorithm(
             num_threads=1,
             on_checkpoint=on_checkpoint,
         )
-        algorithm.train(context)
+        try:
+            algorithm.train(context)
+        finally:
+            probe.close()
     assert seen == list(schedule), (
         f"algorithm '{algorithm.name}' called back at env steps {seen}, "
         f"but the schedule asked for {list(schedule)}"
