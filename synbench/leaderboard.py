@@ -20,10 +20,30 @@ from synbench.store import Store
 REPORT_SCHEMA = "synbench.report"
 REPORT_SCHEMA_VERSION = 1
 
-TABLE_COLUMNS = ("performance", "performance_energy", "energy", "fsa", "dsa", "sea")
-"""Leaderboard columns, in order (run-level metrics of each cell)."""
+TABLE_COLUMNS: dict[str, tuple[str, ...]] = {
+    "distance": ("performance", "performance_energy", "energy", "fsa", "dsa", "sea"),
+    "tracking_rms": ("performance", "ee_index", "energy", "fsa", "dsa", "sea"),
+    "height_rms": ("performance", "energy", "energy_ref", "fsa", "dsa", "sea"),
+}
+"""Leaderboard columns per performance kind, in order (run-level metrics of each cell)."""
 
-EXTRA_COLUMNS = ("ee_index", "energy_ref", "energy_index", "return", "spatial_sa", "flagged_checkpoints")
+ALL_COLUMNS = (
+    "performance",
+    "performance_energy",
+    "ee_index",
+    "energy",
+    "energy_ref",
+    "energy_index",
+    "fsa",
+    "dsa",
+    "sea",
+    "spatial_sa",
+    "joint_correlation",
+    "gait_phase",
+    "return",
+    "flagged_checkpoints",
+)
+"""Every run-level metric summarised in the report; columns not in a table are its extra columns."""
 
 _DIRECTIONS: dict[str, str] = {m.name: m.direction for m in STANDARD_METRICS}
 _DIRECTIONS.update(SYNERGY_DIRECTIONS)
@@ -93,7 +113,7 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
     """
     run = store.latest_run()
     cells = store.cells(run["cells"])
-    columns = TABLE_COLUMNS + EXTRA_COLUMNS
+    columns = ALL_COLUMNS
     cell_entries = []
     for cell in cells:
         checkpoints = store.checkpoints(cell["id"])
@@ -120,6 +140,7 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
                 }
             )
         performance_kind = _performance_kind(members)
+        shown = TABLE_COLUMNS.get(performance_kind, TABLE_COLUMNS["distance"])
         directions = {col: _DIRECTIONS.get(col, "higher") for col in columns}
         directions["performance"] = PERFORMANCE_DIRECTIONS.get(performance_kind, "higher")
         tables.append(
@@ -128,11 +149,11 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
                 "agent_name": members[0]["agent"],
                 "params": members[0]["agent_params"],
                 "performance_kind": performance_kind,
-                "columns": list(TABLE_COLUMNS),
-                "extra_columns": list(EXTRA_COLUMNS),
+                "columns": list(shown),
+                "extra_columns": [c for c in ALL_COLUMNS if c not in shown],
                 "directions": directions,
                 "rows": rows,
-                "comparisons": _comparisons(rows, TABLE_COLUMNS, test),
+                "comparisons": _comparisons(rows, shown, test),
             }
         )
     return {

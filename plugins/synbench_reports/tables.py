@@ -13,6 +13,10 @@ LABELS = {
     "fsa": "FSA",
     "dsa": "DSA",
     "sea": "SEA",
+    "ee_index": "E-E index",
+    "energy_ref": "energy (ref.)",
+    "joint_correlation": "joint r",
+    "gait_phase": "gait phase",
 }
 
 
