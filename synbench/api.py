@@ -300,6 +300,10 @@ class Algorithm(Protocol):
         """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule."""
         ...
 
+    # Optional: ``schedule_problem(checkpoints, hyperparameters) -> str | None`` says why the algorithm
+    # cannot hand out checkpoints at these env steps (e.g. PPO only between iterations); the suite check
+    # calls it, so a bad schedule is refused before any training.
+
 
 # --------------------------------------------------------------------------------------------------
 # Metrics, reporters, executors

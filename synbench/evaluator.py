@@ -137,6 +137,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
         for algo_name in chosen:
             _check_compatible(plugins, algo_name, agent, info, params, where)
             hyper = _resolve_hyperparameters(plugins, suite, algo_name)
+            _check_schedule(plugins, suite, algo_name, hyper)
             for seed in suite.seed_list():
                 payload = {
                     "agent": agent_name,
@@ -176,6 +177,20 @@ def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> 
         raise SuiteError(
             f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}"
         ) from None
+
+
+def _check_schedule(plugins: Plugins, suite: Suite, algo_name: str, hyper: dict[str, Any]) -> None:
+    """Ask an algorithm that has constraints on the schedule (e.g. PPO iterations) whether it fits."""
+    algorithm = plugins.algorithms.get(algo_name)
+    problem = getattr(algorithm, "schedule_problem", None)
+    if problem is None or not algorithm.needs_training:
+        return
+    reason = problem(suite.training.schedule(), hyper)
+    if reason:
+        raise SuiteError(
+            f"suite '{suite.suite.name}': training: algorithm '{algo_name}' cannot checkpoint on "
+            f"this schedule: {reason}"
+        )
 
 
 def _check_compatible(

@@ -53,11 +53,11 @@ def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
     )
     assert first.returncode == 0, first.stderr
     report = json.loads(first.stdout)
-    assert [t["agent"] for t in report["tables"]] == ["HC", "HeavyHC"]
-    assert len(report["cells"]) == 2
+    assert [t["agent"] for t in report["tables"]] == ["HC", "HeavyHC", "FC"]
+    assert len(report["cells"]) == 3
     for cell in report["cells"]:
         assert cell["status"] == "done"
-        assert [c["step"] for c in cell["checkpoints"]] == [500, 1000, 1500, 2000]
+        assert [c["step"] for c in cell["checkpoints"]] == [500, 1000, 1500]
         for checkpoint in cell["checkpoints"]:
             for name in CHECKPOINT_METRICS:
                 assert math.isfinite(checkpoint["metrics"][name]), (name, checkpoint)
@@ -65,8 +65,8 @@ def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
             assert (out / checkpoint["model_file"]).is_file()
         for name in ("fsa", "dsa", "sea", "performance", "energy"):
             assert math.isfinite(cell["run_metrics"][name]), name
-    heavy = report["cells"][1]["checkpoints"][-1]["metrics"]["energy"]
-    assert heavy > 0
+    assert report["cells"][1]["checkpoints"][-1]["metrics"]["energy"] > 0
+    assert -1.0 <= report["cells"][2]["checkpoints"][-1]["metrics"]["gait_phase"] <= 1.0  # FullCheetah
     before = finished_times(out)
     second = run_cli(
         "run",
@@ -83,7 +83,7 @@ def test_smoke_profile_runs_for_real_and_a_second_run_trains_nothing(tmp_path):
         "md",
     )
     assert second.returncode == 0, second.stderr
-    assert "2 already done, 0 to run" in second.stderr
+    assert "3 already done, 0 to run" in second.stderr
     assert finished_times(out) == before  # nothing retrained
     assert "## HC" in second.stdout and "FSA" in second.stdout
     rendered = run_cli("report", str(out), "--format", "rich")

@@ -29,7 +29,7 @@ def test_standard_suite_profiles_resolve():
     assert suite.training.steps == 3_000_000 and len(suite.training.schedule()) == 30
     assert suite.seed_list() == list(range(15))
     smoke = load_suite(REPO / "suites" / "locomotion.toml", "smoke")
-    assert smoke.training.schedule() == (500, 1000, 1500, 2000)
+    assert smoke.training.schedule() == (500, 1000, 1500)
     assert smoke.algorithms["td3"].hyperparameters["learning_starts"] == 500
     assert smoke.evaluation.window.start == 50 and smoke.evaluation.rollouts == 5
 

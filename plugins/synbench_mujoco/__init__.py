@@ -22,6 +22,9 @@ __all__ = ["GYMNASIUM_IDS", "register_agents", "register_gymnasium_ids"]
 
 GYMNASIUM_IDS: dict[str, tuple[str, int]] = {
     "synbench/HalfCheetah-v0": ("synbench_mujoco.halfcheetah:make_gymnasium_env", 1000),
+    "synbench/Arm2D-v0": ("synbench_mujoco.arm2d:make_gymnasium_env", 1000),
+    "synbench/Arm3D-v0": ("synbench_mujoco.arm3d:make_gymnasium_env", 1000),
+    "synbench/FullCheetah-v0": ("synbench_mujoco.fullcheetah:make_gymnasium_env", 1000),
     "synbench/Ant-v0": ("synbench_mujoco.ant:make_gymnasium_env", 1000),
 }
 """Gymnasium id → (entry point, ``max_episode_steps``) for every env this plugin registers."""
@@ -40,9 +43,15 @@ def register_gymnasium_ids() -> None:
 def register_agents(register) -> None:
     """Register the plugin's agents (imports the robot modules, hence ``mujoco``)."""
     from synbench_mujoco.ant import ANT
+    from synbench_mujoco.arm2d import ARM2D
+    from synbench_mujoco.arm3d import ARM3D
+    from synbench_mujoco.fullcheetah import FULLCHEETAH
     from synbench_mujoco.halfcheetah import HALFCHEETAH
 
     register(HALFCHEETAH)
+    register(ARM2D)
+    register(ARM3D)
+    register(FULLCHEETAH)
     register(ANT)
 
 

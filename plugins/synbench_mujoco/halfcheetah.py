@@ -40,7 +40,9 @@ Task "squat" (§4.7, the reference's ``HalfCheetahSquat{2,4,6}dof`` with its ``E
   head geom's height is outside [0.2, 1] m; c = 0.1 (2 dof) or 0.25 (4 and 6 dof). ``z_torso`` is the
   height of the torso body's frame (the reference's ``get_body_com``, which in gym returns the body
   position, not its centre of mass) and ``R_torso[2, :]`` the last row of the torso geom's rotation matrix
-  (the reference's ``geom_xmat[1][6:9]``). No termination, no healthy bonus;
+  (the reference's ``geom_xmat[1][6:9]``). Like the reference (mujoco-py after ``do_simulation``), these
+  positions are read as ``mj_step`` leaves them, i.e. computed at the start of the step's last physics
+  substep (0.01 s before the step's end state). No termination, no healthy bonus;
 - observation: ``qpos[1:]``, ``qvel``, ``R_torso[2, :]`` (3) and ``z_torso − z*`` (1), shape (2·J + 9,);
   as in the reference, the last entry is computed after the target switch of that step;
 - signal ``task_error`` (1,): ``z_torso − z*`` (m) against the target that the step's reward used;

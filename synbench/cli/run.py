@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.text import Text
 
 from synbench.errors import SynbenchError
 from synbench.runner import Progress as RunProgress
@@ -78,7 +79,7 @@ def run(
             outcomes = execute(plan, workers=workers, plugins=plugins, on_progress=show)
     failed = [o for o in outcomes if o.status != "done"]
     for outcome in failed:
-        console.print(f"[red]cell {outcome.cell_id} failed:[/] {outcome.error}", highlight=False)
+        console.print(Text.assemble((f"cell {outcome.cell_id} failed: ", "red"), str(outcome.error)))
     if not quiet:
         render_report(plan.out, report_format)
     if failed:

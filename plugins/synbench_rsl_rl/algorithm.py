@@ -1,0 +1,264 @@
+"""PPO from rsl-rl-lib as a synbench algorithm (:class:`synbench.api.Algorithm`).
+
+Importing this module imports neither torch, tensordict nor rsl_rl; ``train`` does.
+
+Training, in env steps (summed over the ``num_envs`` envs):
+
+- ``torch.set_num_threads(context.num_threads)`` for the duration of ``train`` (restored afterwards);
+- seeding (rsl-rl seeds nothing itself): torch's global RNG (network initialisation, action noise,
+  mini-batch permutations), numpy's global RNG and Python's ``random`` with ``context.seed``; env ``i`` of
+  ``num_envs`` envs from ``context.make_env()`` is reset with ``context.seed * 1000 + i``;
+- ``rsl_rl.runners.OnPolicyRunner`` with ``log_dir=None`` (no TensorBoard events, git diffs or model
+  files) over :class:`~synbench_rsl_rl.vec_env.GymnasiumVecEnv` on the ``device`` hyperparameter, or
+  ``context.device`` when it is ``None`` (the default);
+- one iteration collects ``num_steps_per_env × num_envs`` env steps (512 with the defaults) and then
+  updates the policy.
+
+Checkpoint alignment. PPO changes its policy only at iteration boundaries, and rsl-rl's rollout storage
+has a fixed length, so a checkpoint can be both exact and truthful only on a boundary. ``train`` therefore
+**requires** every step of ``context.checkpoints`` (and so ``total_steps``, the last one) to be a multiple
+of ``num_steps_per_env × num_envs``; otherwise it raises :class:`~synbench.errors.InvalidParameterError`
+before building anything, naming the nearest valid steps and how to fix the suite (including a
+``num_envs`` × ``num_steps_per_env`` near the given one that divides every checkpoint, e.g. 10 × 50 = 500
+for a schedule in thousands of steps). It then runs ``runner.learn(k)`` for the ``k`` iterations up to
+each checkpoint and calls ``context.on_checkpoint(step, policy)`` with exactly the requested ``step``, the
+policy having been trained on exactly ``step`` env steps; checkpoint 0 is the untrained policy.
+Randomness is isolated (see :func:`synbench_rsl_rl.checkpoints.isolated_rng`), so evaluating never
+changes what training does, and the result equals one uninterrupted
+``runner.learn(total_steps / iteration)`` bit for bit.
+:meth:`PPOAlgorithm.schedule_problem` makes the same check without training.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import itertools
+import math
+import os
+import random
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+
+from synbench.api import AgentInfo, ParameterSpec, TrainContext
+from synbench.errors import InvalidParameterError, SynbenchError
+from synbench_rsl_rl.hyperparameters import (
+    PPO_HYPERPARAMETERS,
+    defaults,
+    iteration_steps,
+    resolve,
+    runner_config,
+)
+
+if TYPE_CHECKING:  # pragma: no cover
+    import gymnasium
+
+
+class PPOAlgorithm:
+    """Proximal Policy Optimization (rsl-rl-lib 5.5 ``OnPolicyRunner``) over N lockstep CPU envs.
+
+    Actor and critic are separate ELU MLPs with observation normalisation; the actor is a Gaussian with a
+    learned state-independent std; the rollout policy handed out at checkpoints is its deterministic mean.
+    Defaults and their sources: :mod:`synbench_rsl_rl.hyperparameters`.
+    """
+
+    name: ClassVar[str] = "ppo"
+    description: ClassVar[str] = "Proximal Policy Optimization (rsl-rl-lib OnPolicyRunner), N lockstep envs"
+    needs_training: ClassVar[bool] = True
+    _owner: ClassVar[str] = "algorithm 'ppo'"
+
+    def default_hyperparameters(self) -> dict[str, Any]:
+        """Hyperparameters a suite may override, with their defaults (a fresh dict on every call)."""
+        return defaults()
+
+    def parameters(self) -> tuple[ParameterSpec, ...]:
+        """The hyperparameters as :class:`~synbench.api.ParameterSpec` (name, default, description)."""
+        return tuple(item.spec for item in PPO_HYPERPARAMETERS)
+
+    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
+        """Merge ``given`` over the defaults and validate them.
+
+        Raises:
+            InvalidParameterError: for an unknown key (naming the valid keys, with a "did you mean"
+                hint), a wrong type, a value out of range, or more mini-batches than transitions.
+        """
+        return resolve(given, self._owner)
+
+    def iteration_steps(self, hyperparameters: Mapping[str, Any]) -> int:
+        """Env steps per PPO iteration, ``num_steps_per_env × num_envs``, of (partial) ``hyperparameters``."""
+        return iteration_steps(self.resolve_hyperparameters(hyperparameters))
+
+    def schedule_problem(self, checkpoints: Sequence[int], hyperparameters: Mapping[str, Any]) -> str | None:
+        """Return why ``checkpoints`` (env steps) cannot be honoured exactly, or ``None`` if they can.
+
+        Every checkpoint must be a multiple of :meth:`iteration_steps`. The message names the first ones
+        that are not, their nearest valid neighbours, and a ``num_envs`` × ``num_steps_per_env`` close to
+        the given one whose product divides every checkpoint (see :func:`fitting_iteration`).
+        """
+        hp = self.resolve_hyperparameters(hyperparameters)
+        size = iteration_steps(hp)
+        bad = [int(step) for step in checkpoints if int(step) % size]
+        if not bad:
+            return None
+        nearest = "; ".join(
+            f"{step} → {(step // size) * size} or {(step // size + 1) * size}" for step in bad[:3]
+        )
+        more = f" (and {len(bad) - 3} more)" if len(bad) > 3 else ""
+        fit = fitting_iteration(checkpoints, hp["num_envs"], hp["num_steps_per_env"])
+        example = (
+            f", e.g. num_envs = {fit[0]} and num_steps_per_env = {fit[1]} ({fit[0] * fit[1]} env steps)"
+            if fit is not None
+            else ""
+        )
+        return (
+            f"{self._owner}: checkpoints must fall on PPO iteration boundaries, i.e. be multiples of "
+            f"num_envs × num_steps_per_env = {hp['num_envs']} × {hp['num_steps_per_env']} = {size} env "
+            f"steps; not multiples: {', '.join(map(str, bad[:3]))}{more} (nearest valid: {nearest}). Set "
+            f"training.steps and training.checkpoint_every to multiples of {size}, or set num_envs and "
+            f"num_steps_per_env in the suite's algorithms.ppo.hyperparameters so that their product divides "
+            f"every checkpoint{example}."
+        )
+
+    def incompatibility(self, agent: AgentInfo, env: gymnasium.Env) -> str | None:
+        """Return why PPO cannot drive ``env``, or ``None``.
+
+        rsl-rl's Gaussian policy needs a continuous action space, a ``gymnasium.spaces.Box`` with finite
+        bounds (actions are clipped to them), and its MLPs need a ``Box`` observation (flattened).
+        """
+        from gymnasium import spaces
+
+        space = env.action_space
+        if not isinstance(space, spaces.Box):
+            return (
+                f"{self.name} needs a continuous action space (a bounded gymnasium.spaces.Box), but agent "
+                f"'{agent.name}' has {space}."
+            )
+        if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):
+            return (
+                f"{self.name} needs finite action bounds (it clips actions to them), but agent "
+                f"'{agent.name}' has an unbounded {space}."
+            )
+        if not isinstance(env.observation_space, spaces.Box):
+            return (
+                f"{self.name} needs a gymnasium.spaces.Box observation (its MLPs take a flat vector), but "
+                f"agent '{agent.name}' has {env.observation_space}."
+            )
+        return None
+
+    def train(self, context: TrainContext) -> None:
+        """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule.
+
+        Raises:
+            InvalidParameterError: for invalid hyperparameters, or a checkpoint that is not a multiple of
+                ``num_steps_per_env × num_envs`` (see :meth:`schedule_problem`).
+            SynbenchError: if the env is incompatible (see :meth:`incompatibility`).
+            ValueError: if ``context.checkpoints`` is not strictly ascending in [0, total_steps] and ending
+                at ``total_steps``.
+        """
+        hyperparameters = self.resolve_hyperparameters(context.hyperparameters)
+        checkpoints = _check_schedule(context.checkpoints, context.total_steps)
+        problem = self.schedule_problem(checkpoints, hyperparameters)
+        if problem is not None:
+            raise InvalidParameterError(problem)
+
+        os.environ.setdefault("GIT_PYTHON_REFRESH", "quiet")  # rsl_rl imports GitPython; git is optional
+        import torch
+
+        previous_threads = torch.get_num_threads()
+        torch.set_num_threads(context.num_threads)
+        try:
+            self._train(context, hyperparameters, checkpoints)
+        finally:
+            torch.set_num_threads(previous_threads)
+
+    # Internals ----------------------------------------------------------------------------------------
+    def _train(
+        self, context: TrainContext, hyperparameters: dict[str, Any], checkpoints: tuple[int, ...]
+    ) -> None:
+        import torch
+        from rsl_rl.runners import OnPolicyRunner
+
+        from synbench_rsl_rl.checkpoints import RslRlPolicy, isolated_rng
+        from synbench_rsl_rl.vec_env import GymnasiumVecEnv
+
+        torch.manual_seed(context.seed)
+        np.random.seed(context.seed)
+        random.seed(context.seed)
+        first = context.make_env()
+        reason = self.incompatibility(context.agent, first)
+        if reason is not None:
+            first.close()
+            raise SynbenchError(reason)
+        pending = [first]  # the checked env becomes env 0
+
+        def make_env() -> gymnasium.Env:
+            return pending.pop() if pending else context.make_env()
+
+        vec_env = GymnasiumVecEnv(make_env, hyperparameters["num_envs"], context.seed)
+        try:
+            device = hyperparameters["device"] or context.device
+            with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the actor and critic modules
+                runner = OnPolicyRunner(vec_env, runner_config(hyperparameters), log_dir=None, device=device)
+            size = iteration_steps(hyperparameters)
+            done = 0
+            for step in checkpoints:
+                if step > done:
+                    runner.learn((step - done) // size)
+                    done = step
+                # learn() leaves the index of its last iteration; keep the count of completed ones instead,
+                # so that a saved file's "iter" is step / size and a resumed learn() numbers on from there.
+                runner.current_learning_iteration = step // size
+                policy = RslRlPolicy(runner, vec_env, step)
+                try:
+                    with isolated_rng(runner, vec_env):
+                        context.on_checkpoint(step, policy)
+                finally:
+                    policy.expire()
+        finally:
+            vec_env.close()
+
+
+def fitting_iteration(
+    checkpoints: Sequence[int], num_envs: int, num_steps_per_env: int
+) -> tuple[int, int] | None:
+    """A (num_envs, num_steps_per_env) near the given pair whose product divides every checkpoint.
+
+    Searches num_envs in [1, 64] and num_steps_per_env in [8, 1024] and returns the pair closest to the
+    given one in log scale (|log(n / num_envs)| + |log(t / num_steps_per_env)|), or ``None`` if none fits
+    (e.g. a prime step). With no checkpoint but 0, the given pair.
+
+    Args:
+        checkpoints: env steps.
+        num_envs: the current number of envs.
+        num_steps_per_env: the current rollout length per env.
+    """
+    common = 0
+    for step in checkpoints:
+        common = math.gcd(common, int(step))
+    if common == 0:
+        return (num_envs, num_steps_per_env)
+    best: tuple[float, int, int] | None = None
+    for envs in range(1, 65):
+        if common % envs:
+            continue
+        for steps in range(8, 1025):
+            if (common // envs) % steps:
+                continue
+            distance = abs(math.log(envs / num_envs)) + abs(math.log(steps / num_steps_per_env))
+            if best is None or distance < best[0]:
+                best = (distance, envs, steps)
+    return None if best is None else (best[1], best[2])
+
+
+def _check_schedule(checkpoints: Sequence[int], total_steps: int) -> tuple[int, ...]:
+    """Return the checkpoints as a tuple if strictly ascending in [0, total_steps] and ending at it."""
+    steps = tuple(int(step) for step in checkpoints)
+    ascending = all(a < b for a, b in itertools.pairwise(steps))
+    if not steps or not ascending or steps[0] < 0 or steps[-1] != total_steps:
+        raise ValueError(
+            f"checkpoints must be strictly ascending env steps in [0, {total_steps}] ending at total_steps "
+            f"{total_steps}; got {list(checkpoints)}"
+        )
+    return steps

@@ -1,0 +1,160 @@
+"""Checkpoints during rsl-rl training: the frozen deterministic policy and the RNG guard.
+
+This module imports torch (and, through ``vec_env``, rsl_rl) at module level;
+:mod:`synbench_rsl_rl.algorithm` imports it only inside ``train``.
+
+A checkpoint is handed out between two ``OnPolicyRunner.learn`` calls, i.e. on an iteration boundary, after
+the update of the last rollout: the policy at checkpoint ``N`` has been trained on exactly the first ``N``
+env steps (summed over the envs), like ``synbench_sb3``'s checkpoints.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import random
+from collections.abc import Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import torch
+
+from synbench_rsl_rl.vec_env import GymnasiumVecEnv
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rsl_rl.runners import OnPolicyRunner
+
+
+class RslRlPolicy:
+    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.api.Policy`).
+
+    ``act`` returns the Gaussian policy's **mean**: what ``runner.get_inference_policy()`` returns, i.e.
+    ``actor(obs, stochastic_output=False)``, clipped to the action ``Box``. It runs rsl-rl's own export of
+    the actor (``MLPModel.as_jit()``: a deep copy of the observation normaliser, the MLP and the
+    distribution's deterministic-output head, the computation of ``actor(obs, stochastic_output=False)``
+    on a plain tensor), taken at the checkpoint and kept on the CPU in eval mode, so it keeps returning
+    the checkpoint's actions after training moves on; the normaliser's statistics are frozen with it.
+    (The live actor itself cannot be deep-copied mid-training: its distribution holds non-leaf tensors.)
+    ``save`` writes the live runner and is therefore valid only while ``on_checkpoint`` runs; afterwards
+    it raises ``RuntimeError``.
+
+    Args:
+        runner: the training runner.
+        vec_env: the training envs (for the action bounds).
+        step: env steps trained so far.
+
+    Attributes:
+        step: env steps trained when the checkpoint was taken (summed over the envs).
+        iteration: PPO iterations completed then (``step / (num_steps_per_env × num_envs)``).
+        model: the frozen ``torch.nn.Module`` mapping (B, obs_dim) float32 observations to (B, A) means.
+    """
+
+    def __init__(self, runner: OnPolicyRunner, vec_env: GymnasiumVecEnv, step: int) -> None:
+        self.step = step
+        self.iteration = runner.current_learning_iteration
+        self.model: torch.nn.Module = runner.alg.get_policy().as_jit().to("cpu").eval()
+        self.model.requires_grad_(False)
+        self._low, self._high = vec_env.action_low.copy(), vec_env.action_high.copy()
+        self._shape = vec_env.envs[0].action_space.shape
+        self._runner: OnPolicyRunner | None = runner
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Map one observation to one action, deterministically.
+
+        Args:
+            observation: shape (obs_dim,) (or the env's observation shape), any float dtype; cast to float32
+                as in training.
+
+        Returns:
+            The action, shape (A,) (the action ``Box``'s shape), float32, in the env's units, clipped to the
+            action ``Box``.
+        """
+        flat = torch.as_tensor(np.asarray(observation, dtype=np.float32).reshape(1, -1))
+        with torch.inference_mode():
+            mean = self.model(flat)
+        action = np.clip(mean[0].numpy().astype(np.float64), self._low, self._high)
+        return action.astype(np.float32).reshape(self._shape)
+
+    def save(self, path: Path) -> Path:
+        """Write the runner's state with ``OnPolicyRunner.save``: actor, critic, optimiser, iteration.
+
+        The file holds ``iter`` = :attr:`iteration` and ``infos = {"env_steps": step}``; it is loadable with
+        ``OnPolicyRunner.load`` (which then continues training from it) or ``torch.load(weights_only=False)``.
+
+        Args:
+            path: file path without suffix; ``.pt`` is appended unless it is already there.
+
+        Returns:
+            The written ``.pt`` file.
+
+        Raises:
+            RuntimeError: if called after ``on_checkpoint`` returned (the runner has moved on).
+        """
+        if self._runner is None:
+            raise RuntimeError(
+                f"synbench_rsl_rl: the policy of checkpoint {self.step} can be saved only while "
+                "on_checkpoint runs; call save() inside the callback."
+            )
+        path = Path(path)
+        target = path if path.suffix == ".pt" else path.with_name(path.name + ".pt")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        self._runner.save(str(target), infos={"env_steps": self.step})
+        return target
+
+    def expire(self) -> None:
+        """Detach from the live runner; ``save`` raises from now on (``act`` keeps working)."""
+        self._runner = None
+
+
+# --------------------------------------------------------------------------------------------------
+# RNG isolation
+# --------------------------------------------------------------------------------------------------
+def _generators(vec_env: GymnasiumVecEnv) -> list[Any]:
+    """Objects whose ``_np_random`` Generator training may draw from: each training env and its spaces."""
+    owners: list[Any] = []
+    for env in vec_env.envs:
+        owners += [env, env.unwrapped, env.action_space, env.observation_space]
+    unique: dict[int, Any] = {}
+    for owner in owners:
+        unique.setdefault(id(owner), owner)
+    return list(unique.values())
+
+
+@contextlib.contextmanager
+def isolated_rng(runner: OnPolicyRunner, vec_env: GymnasiumVecEnv) -> Iterator[None]:
+    """Run a block without disturbing any random stream that training draws from.
+
+    rsl-rl draws its action noise and mini-batch permutations from torch's global RNG; the envs draw their
+    reset noise from their own ``np_random``. Saved and restored: torch's CPU RNG (and the CUDA RNGs if
+    CUDA is initialised), numpy's global RNG, Python's ``random``, the ``np_random`` Generators of each
+    training env (and its spaces), the train/eval mode of the runner's actor and critic, and torch's grad
+    mode. A Generator that did not exist yet is removed again.
+    """
+    torch_state = torch.get_rng_state()
+    cuda_states = torch.cuda.get_rng_state_all() if torch.cuda.is_initialized() else None
+    numpy_state = np.random.get_state()
+    python_state = random.getstate()
+    saved = []
+    for owner in _generators(vec_env):
+        generator = getattr(owner, "_np_random", None)
+        state = generator.bit_generator.state if isinstance(generator, np.random.Generator) else None
+        saved.append((owner, generator, state))
+    modules = [runner.alg.actor, runner.alg.critic]
+    modes = [module.training for module in modules]
+    grad_enabled = torch.is_grad_enabled()
+    try:
+        yield
+    finally:
+        torch.set_rng_state(torch_state)
+        if cuda_states is not None:
+            torch.cuda.set_rng_state_all(cuda_states)
+        np.random.set_state(numpy_state)
+        random.setstate(python_state)
+        for owner, generator, state in saved:
+            if hasattr(owner, "_np_random"):
+                owner._np_random = generator
+            if state is not None:
+                generator.bit_generator.state = state
+        for module, mode in zip(modules, modes, strict=True):
+            module.train(mode)
+        torch.set_grad_enabled(grad_enabled)
