@@ -420,3 +420,25 @@ def test_rgb_array_rendering():
     if result.returncode != 0 and ("OpenGL" in result.stderr or "EGL" in result.stderr):
         pytest.skip("no OpenGL (EGL) available for offscreen rendering")
     assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.parametrize(("env_id", "params"), [("synbench/Ant-v0", {}), ("synbench/Arm2D-v0", {"dof": 4})])
+def test_work_is_exact_for_rk4_models(env_id, params):
+    """RK4: power from the state each substep starts from, recomputed independently on a copy of the data."""
+    env = gymnasium.make(env_id, **params).unwrapped
+    assert env.model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        action = rng.uniform(-1, 1, env.model.nu)
+        shadow = copy.copy(env.data)
+        shadow.ctrl[:] = action
+        expected = 0.0
+        dof = env.actuated_dof_index
+        for _ in range(env.frame_skip):
+            velocity = env.actuator_gear * shadow.qvel[dof]
+            mujoco.mj_step(env.model, shadow)
+            expected += float(np.sum(np.abs(shadow.actuator_force * velocity))) * env.model.opt.timestep
+        _, _, _, _, info = env.step(action)
+        assert info[SIGNALS_KEY]["work"] == pytest.approx(expected, rel=1e-12)
+        np.testing.assert_array_equal(shadow.qpos, env.data.qpos)

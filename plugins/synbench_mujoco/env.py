@@ -144,6 +144,8 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self._substep_power_rows = list(self._substep_power)
         self._power_flat = self._substep_power.reshape(-1)
         self._ones = np.ones(self._power_flat.size)  # Σ|p| as |p|·1: faster than .sum() on so few numbers
+        self._rk4 = int(self.model.opt.integrator) == int(mujoco.mjtIntegrator.mjINT_RK4)
+        self._start_velocity = np.zeros(self.model.nu)
         self._timestep = float(self.model.opt.timestep)  # read once: the step uses these two
         self._dt = self.dt
 
@@ -260,11 +262,23 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
 
         model, data, mj_step, multiply = self.model, self.data, mujoco.mj_step, np.multiply
         data_force, data_velocity = self._data_force, self._data_velocity
-        for power_row in self._substep_power_rows:
-            mj_step(model, data)
-            # Force and velocity both come from this substep's forward pass, at the state the substep
-            # started from: their product is the power that acted over the substep.
-            multiply(data_force, data_velocity, power_row)
+        if self._rk4:
+            # After an RK4 mj_step, data.actuator_velocity comes from the last Runge-Kutta stage, not from
+            # the state the substep started from; take the velocity from that state instead (gear · q̇ for
+            # a joint transmission). A motor's force does not depend on the state, so the product is the
+            # power that acted at the start of the substep, as with Euler.
+            velocity, take, dof, gear = self._start_velocity, np.take, self._actuated_dof, self._gear
+            for power_row in self._substep_power_rows:
+                take(qvel, dof, out=velocity)
+                multiply(velocity, gear, velocity)
+                mj_step(model, data)
+                multiply(data_force, velocity, power_row)
+        else:
+            for power_row in self._substep_power_rows:
+                mj_step(model, data)
+                # Euler: force and velocity both come from this substep's forward pass, at the state the
+                # substep started from: their product is the power that acted over the substep.
+                multiply(data_force, data_velocity, power_row)
         work = np.abs(self._power_flat, self._power_flat).dot(self._ones) * self._timestep
         if self.refresh_kinematics:
             mujoco.mj_kinematics(model, data)
