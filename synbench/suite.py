@@ -243,7 +243,11 @@ def _apply_profile(source: str, raw: dict[str, Any], profile: str | None) -> dic
     merged = dict(raw)
     for key in ("training", "evaluation"):
         if key in override:
-            merged[key] = _deep_merge(raw.get(key, {}), override[key])
+            base = dict(raw.get(key, {}))
+            if key == "training" and {"checkpoints", "checkpoint_every"} & set(override[key]):
+                base.pop("checkpoints", None)  # a profile's schedule replaces the suite's, whichever kind
+                base.pop("checkpoint_every", None)
+            merged[key] = _deep_merge(base, override[key])
     if "seeds" in override:
         merged["seeds"] = override["seeds"]
     for algo, table in override.get("algorithms", {}).items():

@@ -96,3 +96,10 @@ def test_schedule_conflicts_and_seeds():
     with pytest.raises(SuiteError, match=r"seeds: .*positive count"):
         parse_suite({**MINIMAL, "seeds": 0}, "s")
     assert parse_suite({**MINIMAL, "seeds": [7798, 4973]}, "s").seed_list() == [7798, 4973]
+
+
+def test_a_profile_schedule_replaces_the_suites_schedule_of_the_other_kind():
+    raw = {**MINIMAL, "training": {"steps": 3000, "checkpoints": 30},
+           "profiles": {"smoke": {"training": {"steps": 600, "checkpoint_every": 200}}}}
+    assert parse_suite(raw, "s", "smoke").training.schedule() == (200, 400, 600)
+    assert len(parse_suite(raw, "s").training.schedule()) == 30

@@ -335,6 +335,7 @@ class Arm2DAgent(MujocoAgent):
             window=WINDOW,
             tracked_site=TRACKED_SITE,
             gymnasium_id=self.gymnasium_id,
+            joint_pairs={"joint_correlation": ("shoulder", "elbow")},  # shoulder and elbow flexion
         )
 
     def _build_env(self, params: dict[str, Any], render_mode: str | None) -> Arm2DLineEnv:

@@ -355,6 +355,7 @@ class Arm3DAgent(MujocoAgent):
             window=WINDOW,
             tracked_site=TRACKED_SITE,
             gymnasium_id=self.gymnasium_id,
+            joint_pairs={"joint_correlation": ("s_flexion", "e_flexion")},  # shoulder and elbow flexion
         )
 
     def _build_env(self, params: dict[str, Any], render_mode: str | None) -> Arm3DEnv:

@@ -14,10 +14,11 @@ Thesis §2.3.1.2, eq. 2.3.5, for a fingertip tracking a moving target::
 It needs no training: ``train`` hands out one "checkpoint" at step 0, so DSA and SEA, which need two
 checkpoints or more, are reported as not applicable.
 
-Defaults (k = 300 N/m, A = 0.5 N·m/rad, B = 1 N·m·s/rad) were chosen by a small grid search for low RMS
-tracking error on Arm2D (2 DOF) and Arm3D (3 DOF, planar line and circle) at the default torque scale;
-see the PD tests for the measured errors. ``benchmarks`` has no PD benchmark: a step costs one
-``mj_jacSite`` call.
+Defaults (k = 3000 N/m, A = 2 N·m/rad, B = 3 N·m·s/rad) were chosen by the grid search in
+``benchmarks/tune_pd_gains.py`` (k ∈ {300, 1000, 3000, 10000}, A ∈ {0, 2}, B ∈ {1, 3, 10}; 2 rollouts ×
+1000 steps each): the lowest geometric-mean RMS tracking error over Arm2D (2 DOF), Arm3D 3-DOF planar line
+and Arm3D 3-DOF circle short of k = 10000, whose ~10 % lower error costs up to 20 % more work with the
+actuators mostly saturated. Measured: 0.036 m (Arm2D), 0.041 m (line), 0.049 m (circle).
 """
 
 from __future__ import annotations
@@ -35,9 +36,9 @@ from synbench.errors import SynbenchError
 # Hyperparameters (what is safe to change from a suite)
 # ==================================================================================================
 HYPERPARAMETERS = (
-    ParameterSpec("k", 300.0, "task-space stiffness of the endpoint spring (N/m)", minimum=0.0),
-    ParameterSpec("A", 0.5, "joint-space stiffness of the local PD, every joint (N·m/rad)", minimum=0.0),
-    ParameterSpec("B", 1.0, "joint-space damping of the local PD, every joint (N·m·s/rad)", minimum=0.0),
+    ParameterSpec("k", 3000.0, "task-space stiffness of the endpoint spring (N/m)", minimum=0.0),
+    ParameterSpec("A", 2.0, "joint-space stiffness of the local PD, every joint (N·m/rad)", minimum=0.0),
+    ParameterSpec("B", 3.0, "joint-space damping of the local PD, every joint (N·m·s/rad)", minimum=0.0),
 )
 
 _REQUIRED_ENV_ATTRIBUTES = (
