@@ -129,9 +129,10 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
         where = f"{source}: agents[{index}] ('{agent_name}')"
         try:
             params = resolve_parameters(agent.parameters(), given, where)
+            info = agent.info(params)  # may refuse a combination of individually valid values
         except InvalidParameterError as exc:
-            raise SuiteError(str(exc)) from None
-        info = agent.info(params)
+            message = str(exc)
+            raise SuiteError(message if message.startswith(where) else f"{where}: {message}") from None
         _check_window(suite, info, where)
         label = label or _label(agent_name, params, given)
         for algo_name in chosen:
