@@ -1,4 +1,7 @@
-"""Env steps per second: synbench/HalfCheetah-v0 against Gymnasium's HalfCheetah-v5, in one process.
+"""Env steps per second of every synbench agent against Gymnasium's HalfCheetah-v5, in one process.
+
+Part 1 times synbench/HalfCheetah-v0 against HalfCheetah-v5 head to head (the 10 % target). Part 2 times
+each agent and main variant (``--all``, the default) relative to HalfCheetah-v5 timed in the same loop.
 
 Both envs are made with ``gymnasium.make`` (same wrappers: TimeLimit, OrderEnforcing, PassiveEnvChecker)
 and driven with the same pre-drawn random actions; repeats are interleaved so that drift in the machine's
@@ -22,7 +25,7 @@ import warnings
 
 import gymnasium
 import numpy as np
-import synbench_mujoco  # noqa: F401  (registers synbench/HalfCheetah-v0)
+import synbench_mujoco  # noqa: F401  (registers the synbench/* ids)
 
 
 def steps_per_second(env: gymnasium.Env, actions: np.ndarray, seed: int) -> float:
@@ -39,6 +42,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000, help="env steps per timed run")
     parser.add_argument("--repeats", type=int, default=15, help="interleaved timed runs per env")
+    parser.add_argument("--only-halfcheetah", action="store_true", help="skip the per-agent table")
     args = parser.parse_args()
 
     # Gymnasium's XML uses the deprecated settotalmass: silence the warning, and let MuJoCo write its
@@ -76,6 +80,36 @@ def main() -> None:
         f"ratio synbench / gymnasium: {statistics.median(pair_ratios):.3f} (median of interleaved pairs), "
         f"{best:.3f} (best against best)"
     )
+    if not args.only_halfcheetah:
+        every_agent(envs["HalfCheetah-v5"], args.steps, repeats=3)
+
+
+AGENT_VARIANTS = (
+    ("synbench/HalfCheetah-v0", {}),
+    ("synbench/HalfCheetah-v0", {"dof": 2}),
+    ("synbench/HalfCheetah-v0", {"task": "squat"}),
+    ("synbench/FullCheetah-v0", {}),
+    ("synbench/FullCheetah-v0", {"body": "heavy", "gait": "trot", "target_speed": 3.0}),
+    ("synbench/Arm2D-v0", {"dof": 2}),
+    ("synbench/Arm2D-v0", {"dof": 8}),
+    ("synbench/Arm3D-v0", {"dof": 3, "task": "line"}),
+    ("synbench/Arm3D-v0", {"dof": 7}),
+    ("synbench/Ant-v0", {}),
+    ("synbench/Ant-v0", {"task": "squat", "limbs": "redundant"}),
+)
+
+
+def every_agent(reference: gymnasium.Env, steps: int, repeats: int) -> None:
+    """Best-of-``repeats`` steps/s of each agent variant, next to the reference timed just before it."""
+    ref_actions = np.random.default_rng(1).uniform(-1.0, 1.0, size=(steps, 6)).astype(np.float32)
+    print(f"\n{'agent':<26} {'params':<48} {'steps/s':>8}  vs HalfCheetah-v5")
+    for env_id, params in AGENT_VARIANTS:
+        env = gymnasium.make(env_id, **params)
+        actions = np.random.default_rng(1).uniform(-1.0, 1.0, size=(steps, *env.action_space.shape))
+        steps_per_second(env, actions[:200], seed=0)
+        ours = max(steps_per_second(env, actions, seed=r) for r in range(repeats))
+        theirs = max(steps_per_second(reference, ref_actions, seed=r) for r in range(repeats))
+        print(f"{env_id:<26} {params!s:<48} {ours:>8.0f}  {ours / theirs:.2f}")
 
 
 if __name__ == "__main__":
