@@ -103,3 +103,16 @@ def test_a_profile_schedule_replaces_the_suites_schedule_of_the_other_kind():
            "profiles": {"smoke": {"training": {"steps": 600, "checkpoint_every": 200}}}}
     assert parse_suite(raw, "s", "smoke").training.schedule() == (200, 400, 600)
     assert len(parse_suite(raw, "s").training.schedule()) == 30
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "suites").glob("*.toml")), ids=lambda p: p.name)
+def test_every_standard_suite_validates_under_every_profile(path):
+    from synbench.evaluator import expand_cells
+    from synbench.plugins import load_plugins
+
+    base = load_suite(path)
+    assert {"paper", "quick", "smoke"} <= set(base.profiles), "standard suites define paper, quick and smoke"
+    for profile in (None, *base.profiles):
+        suite = load_suite(path, profile)
+        cells = expand_cells(suite, load_plugins())
+        assert cells and len({c.id for c in cells}) == len(cells)
