@@ -11,6 +11,7 @@ is made.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
@@ -22,7 +23,7 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["MujocoAgent"]
 
 
-class MujocoAgent:
+class MujocoAgent(ABC):
     """Base class of the plugin's agents; a subclass sets the class attributes and two methods.
 
     Attributes:
@@ -74,11 +75,11 @@ class MujocoAgent:
         return self._build_env(self.resolve(params), render_mode)
 
     # What a subclass provides -------------------------------------------------------------------
-    def _info(self, params: dict[str, Any]) -> AgentInfo:
-        raise NotImplementedError
+    @abstractmethod
+    def _info(self, params: dict[str, Any]) -> AgentInfo: ...
 
-    def _build_env(self, params: dict[str, Any], render_mode: str | None) -> gymnasium.Env:
-        raise NotImplementedError
+    @abstractmethod
+    def _build_env(self, params: dict[str, Any], render_mode: str | None) -> gymnasium.Env: ...
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"

@@ -52,6 +52,7 @@ last substep); the physics itself is the same.
 from __future__ import annotations
 
 import math
+from abc import abstractmethod
 from typing import Any
 
 import mujoco
@@ -212,17 +213,19 @@ class TrackingArmEnv(MujocoRobotEnv):
         """The target clock, s: 0 at reset, + dt per step."""
         return self._time
 
+    @abstractmethod
     def target_at(self, time: float) -> np.ndarray:
         """The target's world position (3,), m, at ``time`` s after reset (for time > 0)."""
-        raise NotImplementedError
+        ...
 
     def _initial_target(self) -> np.ndarray:
         """The target right after a reset, (3,) m; :meth:`target_at` of 0 unless a subclass says otherwise."""
         return self.target_at(0.0)
 
+    @abstractmethod
     def _ctrl_cost(self, action: np.ndarray) -> float:
         """The control cost of ``action`` (positive; subtracted from the reward)."""
-        raise NotImplementedError
+        ...
 
     # MujocoRobotEnv hooks -------------------------------------------------------------------------
     def _before_substeps(self, action: np.ndarray) -> None:

@@ -25,6 +25,7 @@ the clamped ctrl); their product, the mechanical power, is the same.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from typing import Any, ClassVar
 
 import gymnasium
@@ -41,7 +42,7 @@ _ONE_DOF_JOINTS = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_S
 _FORWARD_JOINTS = (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_FREE))
 
 
-class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
+class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray], ABC):
     """A robot and task on a MuJoCo model compiled from a spec; reports synbench's signals every step.
 
     Subclasses implement :meth:`_get_obs` and :meth:`_reward`, and may override :meth:`_ctrl_from_action`
@@ -326,10 +327,12 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     # ----------------------------------------------------------------------------------------------
     # What a robot/task subclass provides
     # ----------------------------------------------------------------------------------------------
+    @abstractmethod
     def _get_obs(self) -> np.ndarray:
         """Return the observation (float64, 1-D) from ``self.data``."""
-        raise NotImplementedError
+        ...
 
+    @abstractmethod
     def _reward(self, action: np.ndarray, x_velocity: float) -> tuple[float, dict[str, Any]]:
         """Return the reward and a fresh info dict holding its terms.
 
@@ -337,7 +340,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             action: the action as given to :meth:`step`, float64, shape ``(A,)``.
             x_velocity: forward velocity over the step, (x_after − x_before) / dt (m/s).
         """
-        raise NotImplementedError
+        ...
 
     def _ctrl_from_action(self, action: np.ndarray) -> np.ndarray:
         """Map an action to the ctrl written to ``data.ctrl`` (shape ``(nu,)``); identity by default."""

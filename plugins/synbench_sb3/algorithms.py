@@ -17,6 +17,7 @@ Training, in env steps (one env, ``n_envs == 1``):
 from __future__ import annotations
 
 import itertools
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -38,7 +39,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 
-class _SB3Algorithm:
+class _SB3Algorithm(ABC):
     """What the SB3 algorithms share: hyperparameter handling, compatibility and the training loop."""
 
     name: ClassVar[str]
@@ -118,10 +119,10 @@ class _SB3Algorithm:
         if emitter.emitted != list(checkpoints):  # pragma: no cover - would be a bug in the emitter
             raise RuntimeError(f"{self.name}: emitted checkpoints {emitter.emitted}, expected {checkpoints}")
 
+    @abstractmethod
     def _build(
         self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
-    ) -> OffPolicyAlgorithm:
-        raise NotImplementedError
+    ) -> OffPolicyAlgorithm: ...
 
     @staticmethod
     def _common_kwargs(
