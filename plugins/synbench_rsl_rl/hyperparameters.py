@@ -26,17 +26,13 @@ Where the defaults come from:
 
 from __future__ import annotations
 
-import copy
-import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
-from synbench.api import ParameterSpec
-from synbench.errors import InvalidParameterError, did_you_mean
-
-Checker = Callable[[Any], Any]
-"""Returns the value to use (possibly normalised, e.g. ``64.0`` → ``64``) or raises ``TypeError``."""
+from synbench.errors import InvalidParameterError
+from synbench.hyperparameters import Hyperparameter, hyperparameter
+from synbench.hyperparameters import defaults as _defaults
+from synbench.hyperparameters import resolve as _resolve
 
 MAX_NUM_ENVS = 1000
 """Env ``i`` of a cell with seed ``s`` is reset with seed ``s * 1000 + i``; at most 1000 envs keep the seeds
@@ -49,84 +45,6 @@ ACTIVATIONS = (
 """The names ``rsl_rl.utils.resolve_nn_activation`` accepts."""
 
 
-@dataclass(frozen=True)
-class Hyperparameter:
-    """One hyperparameter: its :class:`~synbench.api.ParameterSpec` and a type check.
-
-    Attributes:
-        spec: name, default, description and numeric range or choices (checked by ``ParameterSpec.check``).
-        kind: what the value must be, in words, for error messages (e.g. ``"an integer"``).
-        convert: checks the type and returns the value to use; raises ``TypeError`` if it is wrong.
-    """
-
-    spec: ParameterSpec
-    kind: str
-    convert: Checker
-
-
-# --------------------------------------------------------------------------------------------------
-# Type checks
-# --------------------------------------------------------------------------------------------------
-def _integer(value: Any) -> int:
-    """Accept an int, or an integral float such as TOML's ``1e3``; reject bools and everything else."""
-    if isinstance(value, bool):
-        raise TypeError
-    if isinstance(value, int):
-        return value
-    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
-        return int(value)
-    raise TypeError
-
-
-def _number(value: Any) -> float:
-    """Accept an int or a finite float (not a bool, not a string)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise TypeError
-    return float(value)
-
-
-def _boolean(value: Any) -> bool:
-    """Accept ``True`` or ``False`` only (not 0/1, not ``"true"``)."""
-    if not isinstance(value, bool):
-        raise TypeError
-    return value
-
-
-def _string(value: Any) -> str:
-    """Accept a string (its choices are checked by the spec)."""
-    if not isinstance(value, str):
-        raise TypeError
-    return value
-
-
-def _layers(value: Any) -> list[int]:
-    """Accept a non-empty list of positive layer widths."""
-    if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
-        raise TypeError
-    widths = [_integer(width) for width in value]
-    if any(width < 1 for width in widths):
-        raise TypeError
-    return widths
-
-
-def _device(value: Any) -> str | None:
-    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
-    if value is None:
-        return None
-    if not isinstance(value, str) or not value.strip():
-        raise TypeError
-    return value
-
-
-_KINDS: dict[str, tuple[str, Checker]] = {
-    "int": ("an integer", _integer),
-    "number": ("a number", _number),
-    "bool": ("true or false", _boolean),
-    "str": ("a string", _string),
-    "layers": ("a non-empty list of positive integers", _layers),
-    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", _device),
-}
-
 _POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
 _UNIT = {"minimum": 0.0, "maximum": 1.0}
 _BOOLS = (True, False)
@@ -134,8 +52,7 @@ _SCHEDULES = ("adaptive", "fixed")
 
 
 def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> Hyperparameter:
-    words, convert = _KINDS[kind]
-    return Hyperparameter(ParameterSpec(name, default, description, **limits), words, convert)
+    return hyperparameter(name, default, kind, description, **limits)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -171,7 +88,7 @@ PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 
 def defaults(table: tuple[Hyperparameter, ...] = PPO_HYPERPARAMETERS) -> dict[str, Any]:
     """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
-    return {item.spec.name: copy.deepcopy(item.spec.default) for item in table}
+    return _defaults(table)
 
 
 def resolve(
@@ -191,24 +108,7 @@ def resolve(
         InvalidParameterError: for an unknown key (with a "did you mean" hint and the valid keys), a
             value of the wrong type or out of range, or more mini-batches than transitions per iteration.
     """
-    valid = {item.spec.name: item for item in table}
-    unknown = sorted(set(given) - set(valid))
-    if unknown:
-        raise InvalidParameterError(
-            f"{owner}: unknown hyperparameter '{unknown[0]}'.{did_you_mean(unknown[0], valid)} "
-            f"Valid hyperparameters: {', '.join(sorted(valid))}."
-        )
-    resolved: dict[str, Any] = {}
-    for name, item in valid.items():
-        value = given.get(name, item.spec.default)
-        try:
-            converted = item.convert(value)
-        except TypeError:
-            raise InvalidParameterError(
-                f"{owner}: hyperparameter '{name}' must be {item.kind}{_range_words(item.spec)}; "
-                f"got {value!r} ({type(value).__name__})."
-            ) from None
-        resolved[name] = item.spec.check(converted, owner)  # numeric range / choices
+    resolved = _resolve(table, given, owner)
     batch = resolved["num_envs"] * resolved["num_steps_per_env"]
     if resolved["num_mini_batches"] > batch:
         raise InvalidParameterError(
@@ -259,8 +159,3 @@ def runner_config(hyperparameters: Mapping[str, Any]) -> dict[str, Any]:
             "obs_normalization": hp["obs_normalization"],
         },
     }
-
-
-def _range_words(spec: ParameterSpec) -> str:
-    words = spec.valid_values()
-    return "" if words == "any value" else f" ({words})"

@@ -9,71 +9,33 @@ the policy's normalised action space, [-1, 1]).
 
 from __future__ import annotations
 
-import copy
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
-from synbench.api import ParameterSpec
-from synbench.errors import InvalidParameterError, did_you_mean
+from synbench.hyperparameters import KINDS, Checker, Hyperparameter, defaults, hyperparameter, layers, number
+from synbench.hyperparameters import resolve as _resolve
 
-Checker = Callable[[Any], Any]
-"""Returns the value to use (possibly normalised, e.g. ``1e6`` → ``1000000``) or raises ``TypeError``."""
-
-
-@dataclass(frozen=True)
-class Hyperparameter:
-    """One hyperparameter: its :class:`~synbench.api.ParameterSpec` and a type check.
-
-    Attributes:
-        spec: name, default, description and numeric range (checked by ``ParameterSpec.check``).
-        kind: what the value must be, in words, for error messages (e.g. ``"an integer"``).
-        convert: checks the type and returns the value to use; raises ``TypeError`` if it is wrong.
-    """
-
-    spec: ParameterSpec
-    kind: str
-    convert: Checker
+__all__ = [
+    "PPO_HYPERPARAMETERS",
+    "SAC_HYPERPARAMETERS",
+    "TD3_HYPERPARAMETERS",
+    "Hyperparameter",
+    "defaults",
+    "resolve",
+]
 
 
 # --------------------------------------------------------------------------------------------------
-# Type checks
+# Type checks of SB3's own kinds (the standard ones come from synbench.hyperparameters)
 # --------------------------------------------------------------------------------------------------
-def _integer(value: Any) -> int:
-    """Accept an int, or an integral float such as TOML's ``1e6``; reject bools and everything else."""
-    if isinstance(value, bool):
-        raise TypeError
-    if isinstance(value, int):
-        return value
-    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
-        return int(value)
-    raise TypeError
-
-
-def _number(value: Any) -> float:
-    """Accept an int or a finite float (not a bool, not a string)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise TypeError
-    return float(value)
-
-
 def _net_arch(value: Any) -> list[int] | dict[str, list[int]]:
     """Accept a non-empty list of layer widths, or ``{"pi": [...], "qf": [...]}`` (actor, critics)."""
     if isinstance(value, Mapping):
         if set(value) != {"pi", "qf"}:
             raise TypeError
-        return {key: _layers(value[key]) for key in ("pi", "qf")}
-    return _layers(value)
-
-
-def _layers(value: Any) -> list[int]:
-    if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
-        raise TypeError
-    widths = [_integer(width) for width in value]
-    if any(width < 1 for width in widths):
-        raise TypeError
-    return widths
+        return {key: layers(value[key]) for key in ("pi", "qf")}
+    return layers(value)
 
 
 def _ent_coef(value: Any) -> str | float:
@@ -89,41 +51,29 @@ def _ent_coef(value: Any) -> str | float:
             if math.isfinite(initial) and initial > 0:
                 return value
         raise TypeError
-    number = _number(value)
-    if number <= 0:
+    alpha = number(value)
+    if alpha <= 0:
         raise TypeError
-    return number
+    return alpha
 
 
 def _target_entropy(value: Any) -> str | float:
     """Accept ``"auto"`` (= −A, the negative action dimension) or a number (nats)."""
     if value == "auto":
         return value
-    return _number(value)
-
-
-def _device(value: Any) -> str | None:
-    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
-    if value is None:
-        return None
-    if not isinstance(value, str) or not value.strip():
-        raise TypeError
-    return value
+    return number(value)
 
 
 _KINDS: dict[str, tuple[str, Checker]] = {
-    "int": ("an integer", _integer),
-    "number": ("a number", _number),
+    **KINDS,
     "net_arch": ("a non-empty list of positive integers, or {'pi': [...], 'qf': [...]}", _net_arch),
     "ent_coef": ("'auto', 'auto_<positive number>' or a positive number", _ent_coef),
     "target_entropy": ("'auto' or a number", _target_entropy),
-    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", _device),
 }
 
 
 def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> Hyperparameter:
-    words, convert = _KINDS[kind]
-    return Hyperparameter(ParameterSpec(name, default, description, **limits), words, convert)
+    return hyperparameter(name, default, kind, description, kinds=_KINDS, **limits)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -187,47 +137,9 @@ PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 """SB3 PPO: Stable-Baselines3's own defaults (its MuJoCo benchmarks' starting point)."""
 
 
-def defaults(table: tuple[Hyperparameter, ...]) -> dict[str, Any]:
-    """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
-    return {item.spec.name: copy.deepcopy(item.spec.default) for item in table}
-
-
 def resolve(table: tuple[Hyperparameter, ...], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
     """Merge ``given`` over the defaults of ``table`` and validate every value.
 
-    Args:
-        table: the algorithm's hyperparameters.
-        given: values from a suite (may be partial or already merged with the defaults).
-        owner: who is configured, for messages, e.g. ``"algorithm 'sac'"``.
-
-    Returns:
-        A new dict with one (type-normalised) entry per hyperparameter.
-
-    Raises:
-        InvalidParameterError: for an unknown key (with a "did you mean" hint and the valid keys), a
-            value of the wrong type, or a value out of range.
+    See :func:`synbench.hyperparameters.resolve` (the messages for unknown keys, types and ranges).
     """
-    valid = {item.spec.name: item for item in table}
-    unknown = sorted(set(given) - set(valid))
-    if unknown:
-        raise InvalidParameterError(
-            f"{owner}: unknown hyperparameter '{unknown[0]}'.{did_you_mean(unknown[0], valid)} "
-            f"Valid hyperparameters: {', '.join(sorted(valid))}."
-        )
-    resolved: dict[str, Any] = {}
-    for name, item in valid.items():
-        value = given.get(name, item.spec.default)
-        try:
-            converted = item.convert(value)
-        except TypeError:
-            raise InvalidParameterError(
-                f"{owner}: hyperparameter '{name}' must be {item.kind}{_range_words(item.spec)}; "
-                f"got {value!r} ({type(value).__name__})."
-            ) from None
-        resolved[name] = item.spec.check(converted, owner)  # numeric range / choices
-    return resolved
-
-
-def _range_words(spec: ParameterSpec) -> str:
-    words = spec.valid_values()
-    return "" if words == "any value" else f" ({words})"
+    return _resolve(table, given, owner)
