@@ -1,0 +1,81 @@
+"""The results store: schema guard, atomic cell completion, failed cells never overwrite done ones."""
+
+from __future__ import annotations
+
+import sqlite3
+
+import pytest
+from conftest import run_cli
+
+from synbench.errors import StoreError
+from synbench.executors import threads_per_worker
+from synbench.store import SCHEMA_VERSION, CheckpointRecord, Store
+
+CELL = {
+    "id": "c1",
+    "agent": "fake",
+    "agent_label": "F",
+    "agent_params": {},
+    "algorithm": "fake-algo",
+    "hyperparameters": {},
+    "seed": 0,
+}
+
+
+def record(step: int) -> CheckpointRecord:
+    return CheckpointRecord(
+        step=step,
+        window=(5, 10),
+        flagged=False,
+        flag_reason=None,
+        metrics={"sa": 1.5},
+        curves={"spatiotemporal_r2": [0.5, 1.0]},
+        rollout_file=None,
+        model_file=None,
+        eval_seconds=0.1,
+    )
+
+
+def test_a_store_of_another_schema_version_is_refused_with_what_to_do(tmp_path):
+    store = Store.create(tmp_path)
+    store.start_run({"profile": None}, {}, [CELL])
+    store.connection.execute("UPDATE meta SET value = '0' WHERE key = 'schema_version'")
+    store.close()
+    with pytest.raises(
+        StoreError, match=rf"schema version 0, but this synbench reads version {SCHEMA_VERSION}"
+    ):
+        Store.open(tmp_path)
+    result = run_cli("report", str(tmp_path))
+    assert result.returncode == 2 and "re-run into a new --out directory" in result.stderr
+
+
+def test_begin_discards_partial_results_and_fail_never_overwrites_done(tmp_path):
+    store = Store.create(tmp_path)
+    store.start_run({"profile": None}, {}, [CELL])
+    store.begin_cell("c1")
+    store.add_checkpoint("c1", record(10))
+    assert store.cell_status("c1") == "running" and len(store.checkpoints("c1")) == 1
+    store.begin_cell("c1")  # a re-run of an unfinished cell starts clean
+    assert store.checkpoints("c1") == []
+    store.add_checkpoint("c1", record(10))
+    store.finish_cell("c1", {"fsa": 1.5, "dsa": None}, 1.0, 0.1)
+    store.fail_cell("c1", "late failure")
+    assert store.cell_status("c1") == "done" and store.run_metrics("c1") == {"dsa": None, "fsa": 1.5}
+    assert store.checkpoints("c1")[0]["curves"]["spatiotemporal_r2"] == [0.5, 1.0]
+
+
+def test_a_failed_transaction_leaves_nothing_behind(tmp_path):
+    store = Store.create(tmp_path)
+    store.start_run({"profile": None}, {}, [CELL])
+    with pytest.raises(sqlite3.IntegrityError), store.transaction() as db:
+        db.execute("INSERT INTO checkpoint_metrics VALUES ('c1', 1, 'sa', 1.0)")
+        db.execute("INSERT INTO checkpoint_metrics VALUES ('c1', 1, 'sa', 2.0)")  # duplicate primary key
+    assert store.connection.execute("SELECT COUNT(*) FROM checkpoint_metrics").fetchone()[0] == 0
+
+
+def test_workers_times_threads_never_exceed_the_cores():
+    for cores in (1, 2, 16):
+        for workers in (1, 2, 3, 8, 32):
+            threads = threads_per_worker(workers, cores)
+            assert threads >= 1 and (workers * threads <= cores or threads == 1)
+    assert threads_per_worker(2, 2) == 1 and threads_per_worker(1, 16) == 16
