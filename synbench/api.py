@@ -316,7 +316,7 @@ class EvaluationSettings:
         rollouts: R deterministic rollouts per checkpoint.
         steps: T steps per rollout.
         components: K, the number of spatiotemporal components (default R − 1).
-        variant: R² variant, ``"reference"`` or ``"vaf"``.
+        variant: R² variant, ``"reference"``, ``"vaf"`` or ``"ral"`` (see synbench.metrics.synergy).
         rule: surface-area integration rule, ``"simpson"`` or ``"trapezoid"``.
         signal: synergy source signal, ``"ctrl"`` or ``"actuator_force"``.
         align: circular shift of each rollout to joint 0's peak (``"peak"``) or none (``"none"``).
@@ -332,7 +332,7 @@ class EvaluationSettings:
     rollouts: int
     steps: int
     components: int
-    variant: Literal["reference", "vaf"]
+    variant: Literal["reference", "vaf", "ral"]
     rule: Literal["simpson", "trapezoid"]
     signal: Literal["ctrl", "actuator_force"]
     align: Literal["peak", "none"]

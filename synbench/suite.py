@@ -74,7 +74,9 @@ class Evaluation(_Strict):
     rollouts: int = Field(10, ge=2, description="R deterministic rollouts per checkpoint (>= 2).")
     steps: int = Field(1000, ge=2, description="T env steps per rollout.")
     components: int | None = Field(None, ge=1, description="K spatiotemporal components (default R − 1).")
-    variant: Literal["reference", "vaf"] = Field("reference", description="R² variant.")
+    variant: Literal["reference", "vaf", "ral"] = Field(
+        "reference", description="R² variant: reference (thesis code), vaf (eq. 1.1.5), ral (RA-L code)."
+    )
     rule: Literal["simpson", "trapezoid"] = Field("simpson", description="Area integration rule.")
     signal: Literal["ctrl", "actuator_force"] = Field("ctrl", description="Synergy source signal.")
     align: Literal["peak", "none"] = Field("peak", description="Shift rollouts to joint 0's peak.")

@@ -14,11 +14,11 @@ def rng():
 
 
 # ------------------------------------------------------------------------------------------ r2_curve
-@pytest.mark.parametrize("variant", ["reference", "vaf"])
+@pytest.mark.parametrize("variant", ["reference", "vaf", "ral"])
 def test_rank_one_data_is_fully_explained_by_one_component(variant, rng):
     scores = rng.normal(size=(10, 1))
     pattern = rng.normal(size=(1, 30))
-    X = scores @ pattern + (5.0 if variant == "vaf" else 0.0)  # vaf centres columns away
+    X = scores @ pattern + (0.0 if variant == "reference" else 5.0)  # vaf/ral centre columns away
     r2 = synergy.r2_curve(X, 9, variant)
     assert r2.shape == (9,)
     np.testing.assert_allclose(r2, 1.0, atol=1e-12)
@@ -35,6 +35,12 @@ def test_reference_curve_is_one_minus_sqrt_of_unexplained_uncentred_variance(rng
     s = np.linalg.svd(X, compute_uv=False)
     vaf_uncentred = np.cumsum(s**2)[:9] / np.sum(s**2)
     np.testing.assert_allclose(synergy.r2_curve(X, 9), 1 - np.sqrt(1 - vaf_uncentred), rtol=1e-12)
+
+
+def test_ral_curve_is_centred_pca_with_the_unsquared_ratio(rng):
+    X = rng.normal(size=(10, 40)) + 2.0
+    vaf = np.cumsum(PCA(n_components=9).fit(X).explained_variance_ratio_)
+    np.testing.assert_allclose(synergy.r2_curve(X, 9, "ral"), 1 - np.sqrt(1 - np.clip(vaf, 0, 1)), atol=1e-12)
 
 
 def test_reference_curve_equals_the_explicit_frobenius_ratio_of_the_thesis_code(rng):

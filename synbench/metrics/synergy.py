@@ -17,11 +17,11 @@ from typing import Literal
 
 import numpy as np
 
-Variant = Literal["reference", "vaf"]
+Variant = Literal["reference", "vaf", "ral"]
 Rule = Literal["simpson", "trapezoid"]
 Align = Literal["peak", "none"]
 
-VARIANTS: tuple[str, ...] = ("reference", "vaf")
+VARIANTS: tuple[str, ...] = ("reference", "vaf", "ral")
 RULES: tuple[str, ...] = ("simpson", "trapezoid")
 ALIGNS: tuple[str, ...] = ("peak", "none")
 
@@ -66,7 +66,8 @@ def r2_curve(X: np.ndarray, n_components: int, variant: Variant = "reference") -
             R²_k = 1 − ‖X − X̂_k‖_F / ‖X‖_F = 1 − sqrt(1 − VAF_k), as the thesis's code computed it;
             ``"vaf"``: column-centred PCA and the squared ratio,
             R²_k = 1 − ‖X − X̂_k‖²_F / ‖X − X̄‖²_F (thesis eq. 1.1.5), i.e. the cumulative explained
-            variance ratio.
+            variance ratio; ``"ral"``: column-centred PCA with the unsquared ratio,
+            1 − sqrt(1 − VAF_k), as the RA-L 2020 code (synergyDRL's first commit) computed it.
 
     Returns:
         Array of shape (n_components,), non-decreasing, in [0, 1]. Dimensionless; higher means
@@ -87,7 +88,7 @@ def r2_curve(X: np.ndarray, n_components: int, variant: Variant = "reference") -
             f"n_components must be between 1 and min(n_samples, n_features) = {limit} for X of shape "
             f"{X.shape}, got {n_components}"
         )
-    if variant == "vaf":
+    if variant in ("vaf", "ral"):
         X = X - X.mean(axis=0, keepdims=True)
     sigma_sq = np.linalg.svd(X, compute_uv=False) ** 2
     total = sigma_sq.sum()
