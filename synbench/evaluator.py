@@ -416,7 +416,7 @@ class CellJob:
 
 @dataclass(frozen=True)
 class CellOutcome:
-    """The result of running one cell."""
+    """The result of running one cell; ``error`` is the message of a user error, or the traceback of a bug."""
 
     cell_id: str
     status: str
@@ -437,7 +437,7 @@ def run_cell_job(job: CellJob) -> CellOutcome:
         text = "".join(traceback.format_exception_only(type(exc), exc)).strip()
         detail = text if isinstance(exc, SynbenchError) else traceback.format_exc()
         store.fail_cell(job.cell.id, detail)
-        return CellOutcome(job.cell.id, "failed", text, time.perf_counter() - started)
+        return CellOutcome(job.cell.id, "failed", detail, time.perf_counter() - started)
     finally:
         store.close()
 
