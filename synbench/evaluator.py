@@ -120,6 +120,9 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
             )
     for name in suite.algorithms:
         plugins.algorithms.get(name)
+    hyperparameters = {name: _resolve_hyperparameters(plugins, suite, name) for name in chosen}
+    for name, hyper in hyperparameters.items():
+        _check_schedule(plugins, suite, name, hyper)
     for metric in suite.metrics:
         plugins.metrics.get(metric)
     evaluation = suite.evaluation.model_dump()
@@ -137,8 +140,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: list[str] | None = 
         label = label or _label(agent_name, params, given)
         for algo_name in chosen:
             _check_compatible(plugins, algo_name, agent, info, params, where)
-            hyper = _resolve_hyperparameters(plugins, suite, algo_name)
-            _check_schedule(plugins, suite, algo_name, hyper)
+            hyper = hyperparameters[algo_name]
             for seed in suite.seed_list():
                 payload = {
                     "agent": agent_name,
