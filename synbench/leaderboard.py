@@ -83,7 +83,8 @@ def _comparisons(rows: list[dict[str, Any]], columns: tuple[str, ...], test: str
                 import warnings
 
                 with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", stats.SmallSampleWarning)
+                    warnings.simplefilter("ignore", stats.SmallSampleWarning)  # reported in "warning"
+                    warnings.simplefilter("ignore", RuntimeWarning)  # SciPy on a constant sample (e.g. PD)
                     c = stats.compare(np.asarray(xa), np.asarray(xb), test=test)
                 entry.update(
                     p_value=_num(c.p_value),

@@ -51,7 +51,9 @@ class RichReporter:
         from rich.console import Console
         from rich.table import Table
 
-        console = Console(file=stream, width=max(120, Console().width))
+        # a terminal gets its own width; a file or pipe gets one wide enough for 8 "mean ± sd" columns
+        width = None if getattr(stream, "isatty", lambda: False)() else 160
+        console = Console(file=stream, width=width)
         suite = report["suite"]["suite"]
         console.print(
             f"[bold]{suite['name']}[/] — profile {report['suite'].get('profile') or '-'}, "
