@@ -116,7 +116,7 @@ def test_gymnasium_id_and_hook_register_the_agent():
 def test_agent_info(params, performance, window):
     info = ANT.info(params)
     assert info.name == "ant"
-    assert info.params == {"task": "run", "limbs": "regular", **params}
+    assert info.params == {"task": "run", "limbs": "regular", "contact_forces": "mujoco", **params}
     assert info.actuator_names == (
         "hip_1",
         "ankle_1",
@@ -517,6 +517,22 @@ def test_invalid_limbs_and_unknown_parameters_are_refused():
     with pytest.raises(InvalidParameterError, match=r"'limbs'; valid: one of 'regular', 'redundant'"):
         gymnasium.make(ENV_ID, task="squat", limbs="extra")
     with pytest.raises(
-        InvalidParameterError, match=r"unknown parameter 'limb'.*Valid parameters: limbs, task"
+        InvalidParameterError, match=r"unknown parameter 'limb'.*Valid parameters: contact_forces, limbs, task"
     ):
         gymnasium.make(ENV_ID, limb="redundant")
+
+
+@pytest.mark.parametrize("params", [{"task": "run"}, {"task": "squat", "limbs": "redundant"}])
+def test_contact_forces_zero_reproduces_the_thesis_mujoco_2_rewards(params):
+    """MuJoCo 2.0's cfrc_ext was all zeros: with contact_forces='zero' the contact term vanishes."""
+    import gymnasium
+
+    rewards = {}
+    for mode in ("mujoco", "zero"):
+        env = gymnasium.make("synbench/Ant-v0", contact_forces=mode, **params)
+        env.reset(seed=0)
+        for _ in range(120):  # the ant drops and rests on the floor
+            _, reward, _, _, info = env.step(np.zeros(8))
+        rewards[mode] = info
+    assert rewards["zero"]["reward_contact"] == 0.0
+    assert rewards["mujoco"]["reward_contact"] != 0.0

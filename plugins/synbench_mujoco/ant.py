@@ -148,13 +148,19 @@ class AntEnv(MujocoRobotEnv):
 
     healthy_z_range: tuple[float, float] = (0.26, 1.5)
 
-    def __init__(self, spec: mujoco.MjSpec, render_mode: str | None = None) -> None:
+    def __init__(
+        self, spec: mujoco.MjSpec, render_mode: str | None = None, contact_forces: str = "mujoco"
+    ) -> None:
         """Compile ``spec`` (see :func:`ant_spec`) and index the feet and the floor.
 
         Args:
             spec: an Ant spec.
             render_mode: ``None`` or ``"rgb_array"`` (tracking camera).
+            contact_forces: ``"mujoco"``: the reward's contact terms use ``cfrc_ext`` as MuJoCo computes
+                it; ``"zero"``: as the thesis's runs saw them under MuJoCo 2.0 (``cfrc_ext`` all zero, so
+                no contact cost or bonus).
         """
+        self._zero_contact_forces = contact_forces == "zero"
         super().__init__(
             spec,
             frame_skip=FRAME_SKIP,
@@ -210,6 +216,8 @@ class AntEnv(MujocoRobotEnv):
 
     def _contact_forces(self) -> np.ndarray:
         """``cfrc_ext`` (nbody, 6) after the step (runs ``mj_rnePostConstraint``); a view into ``data``."""
+        if self._zero_contact_forces:
+            return np.zeros_like(self._cfrc_ext)
         mujoco.mj_rnePostConstraint(self.model, self.data)
         return self._cfrc_ext
 
@@ -234,15 +242,16 @@ class AntRunEnv(AntEnv, EzPickle):
     contact_force_range = (-1.0, 1.0)
     healthy_z_range = (0.26, 1.5)
 
-    def __init__(self, render_mode: str | None = None) -> None:
+    def __init__(self, render_mode: str | None = None, contact_forces: str = "mujoco") -> None:
         """Build the model.
 
         Args:
             render_mode: ``None`` or ``"rgb_array"`` (tracking camera).
+            contact_forces: see :class:`AntEnv`.
         """
-        EzPickle.__init__(self, render_mode=render_mode)
+        EzPickle.__init__(self, render_mode=render_mode, contact_forces=contact_forces)
         self.task, self.limbs = "run", "regular"
-        super().__init__(ant_spec("run", "regular"), render_mode=render_mode)
+        super().__init__(ant_spec("run", "regular"), render_mode=render_mode, contact_forces=contact_forces)
 
     def _get_obs(self) -> np.ndarray:
         return np.concatenate((self._qpos[2:], self._qvel))
@@ -306,17 +315,20 @@ class AntSquatEnv(AntEnv, EzPickle):
     }
     """Per-limbs reward weights, high target height (m) and healthy torso heights (m), from §4.8."""
 
-    def __init__(self, limbs: str = "regular", render_mode: str | None = None) -> None:
+    def __init__(
+        self, limbs: str = "regular", render_mode: str | None = None, contact_forces: str = "mujoco"
+    ) -> None:
         """Build the model.
 
         Args:
             limbs: ``"regular"`` (AntSquaT) or ``"redundant"`` (AntSquaTRedundant).
             render_mode: ``None`` or ``"rgb_array"`` (tracking camera).
+            contact_forces: see :class:`AntEnv`.
 
         Raises:
             InvalidParameterError: ``limbs`` is not one of :data:`LIMBS`.
         """
-        EzPickle.__init__(self, limbs=limbs, render_mode=render_mode)
+        EzPickle.__init__(self, limbs=limbs, render_mode=render_mode, contact_forces=contact_forces)
         spec = ant_spec("squat", limbs)
         self.task, self.limbs = "squat", limbs
         weights = self.WEIGHTS[limbs]
@@ -327,7 +339,7 @@ class AntSquatEnv(AntEnv, EzPickle):
         self.healthy_z_range = tuple(weights["healthy_z_range"])
         self._target = np.array([0.0, 0.0, self.high_height])
         self._steps = 0
-        super().__init__(spec, render_mode=render_mode)
+        super().__init__(spec, render_mode=render_mode, contact_forces=contact_forces)
         self._mocap = int(self.model.body_mocapid[self.model.body(TARGET).id])
 
     @property
@@ -400,6 +412,9 @@ class AntAgent(MujocoAgent):
 
     Parameters:
         task: ``"run"`` (default) or ``"squat"``.
+        contact_forces: ``"mujoco"`` (default) or ``"zero"``: the thesis's runs used MuJoCo 2.0, whose
+            ``cfrc_ext`` was all zeros, so their contact cost (run) and contact bonus (squat) were 0;
+            ``"zero"`` reproduces that.
         limbs: ``"regular"`` (default) or ``"redundant"`` (squat only). Valid (task, limbs):
             (run, regular), (squat, regular), (squat, redundant); others are refused, naming these.
 
@@ -435,6 +450,13 @@ class AntAgent(MujocoAgent):
             description="regular (hips about z) or redundant (hips about the ankles' axes; squat only)",
             choices=LIMBS,
         ),
+        ParameterSpec(
+            name="contact_forces",
+            default="mujoco",
+            description="contact terms of the reward from MuJoCo's cfrc_ext, or zero as under the thesis's "
+            "MuJoCo 2.0",
+            choices=("mujoco", "zero"),
+        ),
     )
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Any]:
@@ -469,8 +491,10 @@ class AntAgent(MujocoAgent):
 
     def _build_env(self, params: dict[str, Any], render_mode: str | None) -> AntEnv:
         if params["task"] == "run":
-            return AntRunEnv(render_mode=render_mode)
-        return AntSquatEnv(limbs=params["limbs"], render_mode=render_mode)
+            return AntRunEnv(render_mode=render_mode, contact_forces=params["contact_forces"])
+        return AntSquatEnv(
+            limbs=params["limbs"], render_mode=render_mode, contact_forces=params["contact_forces"]
+        )
 
 
 ANT = AntAgent()
