@@ -517,7 +517,8 @@ def test_invalid_limbs_and_unknown_parameters_are_refused():
     with pytest.raises(InvalidParameterError, match=r"'limbs'; valid: one of 'regular', 'redundant'"):
         gymnasium.make(ENV_ID, task="squat", limbs="extra")
     with pytest.raises(
-        InvalidParameterError, match=r"unknown parameter 'limb'.*Valid parameters: contact_forces, limbs, task"
+        InvalidParameterError,
+        match=r"unknown parameter 'limb'.*Valid parameters: contact_forces, limbs, task",
     ):
         gymnasium.make(ENV_ID, limb="redundant")
 
@@ -532,7 +533,7 @@ def test_contact_forces_zero_reproduces_the_thesis_mujoco_2_rewards(params):
         env = gymnasium.make("synbench/Ant-v0", contact_forces=mode, **params)
         env.reset(seed=0)
         for _ in range(120):  # the ant drops and rests on the floor
-            _, reward, _, _, info = env.step(np.zeros(8))
+            _, _, _, _, info = env.step(np.zeros(8))
         rewards[mode] = info
     assert rewards["zero"]["reward_contact"] == 0.0
     assert rewards["mujoco"]["reward_contact"] != 0.0
