@@ -24,6 +24,7 @@ app = typer.Typer(
 )
 err_console = Console(stderr=True)
 USAGE_ERROR = 2
+INTERRUPTED = 130
 
 
 def _version_callback(value: bool) -> None:
@@ -57,20 +58,48 @@ def _add_plugin_commands() -> None:
 _add_commands()
 
 
+def _stop_after_interrupt() -> None:
+    """Ctrl-C: stop worker processes and exit at once (130); finished cells and checkpoints are stored.
+
+    Cells run in a background thread (and worker processes); waiting for them at interpreter exit could
+    take as long as a cell, so the process ends with ``os._exit`` after terminating its children. Every
+    store write is a transaction, so nothing half-written remains; unfinished cells are redone next time.
+    """
+    import multiprocessing
+    import multiprocessing.resource_tracker
+    import os
+
+    for child in multiprocessing.active_children():
+        child.terminate()
+    # the pool's semaphores die with this process; its resource tracker would warn about them as "leaked"
+    tracker = getattr(getattr(multiprocessing, "resource_tracker", None), "_resource_tracker", None)
+    if getattr(tracker, "_pid", None):
+        os.kill(tracker._pid, 9)
+    err_console.print(
+        "interrupted: finished cells are kept in the store; re-run the same command to resume", soft_wrap=True
+    )
+    sys.stderr.flush()
+    sys.stdout.flush()
+    os._exit(130)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point: run the app; print user errors cleanly with exit code 2."""
     try:
         if argv is None or argv[:1] not in (["--help"], ["--version"]):
             _add_plugin_commands()
-        app(args=argv, standalone_mode=False)
+        code = app(args=argv, standalone_mode=False)  # non-standalone typer returns the Exit code
+        if code == INTERRUPTED:  # typer turns Ctrl-C into Exit(130)
+            _stop_after_interrupt()
+        if isinstance(code, int) and code:
+            sys.exit(code)
     except SynbenchError as exc:
         err_console.print(Text.assemble(("error: ", "bold red"), str(exc)), highlight=False, soft_wrap=True)
         sys.exit(USAGE_ERROR)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
-    except typer.Abort:
-        err_console.print("aborted")
-        sys.exit(130)
+    except (typer.Abort, KeyboardInterrupt):
+        _stop_after_interrupt()
     except Exception as exc:  # typer/click usage errors carry their own exit code
         code = getattr(exc, "exit_code", None)
         show = getattr(exc, "show", None)
