@@ -15,7 +15,7 @@ from synbench import provenance
 from synbench.evaluator import Cell, CellJob, CellOutcome, expand_cells, run_cell_job
 from synbench.executors import threads_per_worker
 from synbench.plugins import Plugins, load_plugins
-from synbench.store import Store
+from synbench.store import Store, exclusive_run
 from synbench.suite import Suite, load_suite
 
 
@@ -103,6 +103,18 @@ def execute(
         save_models: store each checkpoint's model file.
     """
     plugins = plugins or load_plugins()
+    with exclusive_run(plan.out):
+        return _execute(plan, workers, executor, plugins, on_progress, save_models)
+
+
+def _execute(
+    plan: RunPlan,
+    workers: int,
+    executor: str,
+    plugins: Plugins,
+    on_progress: Callable[[Progress], None] | None,
+    save_models: bool,
+) -> list[CellOutcome]:
     store = Store.create(plan.out)
     metric_names = tuple(m.name for m in plugins.metrics)
     store.start_run(

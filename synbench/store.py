@@ -112,6 +112,40 @@ def atomic_write_text(path: Path, text: str) -> None:
         raise
 
 
+@contextmanager
+def exclusive_run(root: Path) -> Iterator[None]:
+    """Hold ``<root>/.lock`` for the duration of a run, so two runs never compute the same cells at once.
+
+    Raises:
+        StoreError: if another process holds the lock (its pid is named).
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - no advisory locks on this platform: run unguarded
+        yield
+        return
+    root.mkdir(parents=True, exist_ok=True)
+    path = root / ".lock"
+    with open(path, "a+", encoding="utf-8") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "another process"
+            raise StoreError(
+                f"{root}: another synbench run (pid {holder}) is writing to this results directory; wait for "
+                f"it to finish, or choose another --out"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(os.getpid()))
+        handle.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 class Store:
     """A results directory. Open with :meth:`create` (for running) or :meth:`open` (for reading).
 

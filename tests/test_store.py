@@ -5,12 +5,13 @@ from __future__ import annotations
 import sqlite3
 
 import pytest
-from conftest import run_cli
+from conftest import REPO, run_cli
 
 from synbench.errors import StoreError
 from synbench.executors import threads_per_worker
 from synbench.store import SCHEMA_VERSION, CheckpointRecord, Store
 
+REPO_SUITE = REPO / "tests" / "suites" / "sac_tiny.toml"
 CELL = {
     "id": "c1",
     "agent": "fake",
@@ -79,3 +80,13 @@ def test_workers_times_threads_never_exceed_the_cores():
             threads = threads_per_worker(workers, cores)
             assert threads >= 1 and (workers * threads <= cores or threads == 1)
     assert threads_per_worker(2, 2) == 1 and threads_per_worker(1, 16) == 16
+
+
+def test_a_second_run_into_the_same_directory_is_refused_while_the_first_holds_it(tmp_path):
+    from synbench.store import exclusive_run
+
+    with exclusive_run(tmp_path):
+        result = run_cli("run", str(REPO_SUITE), "--out", str(tmp_path), "--quiet", pythonpath=None)
+        assert result.returncode == 2 and "another synbench run (pid" in result.stderr, result.stderr
+    with exclusive_run(tmp_path):  # released: can be taken again
+        pass
