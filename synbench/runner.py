@@ -116,7 +116,8 @@ def _execute(
     save_models: bool,
 ) -> list[CellOutcome]:
     store = Store.create(plan.out)
-    metric_names = tuple(m.name for m in plugins.metrics)
+    # the suite's `metrics` selects per-checkpoint metrics; by default every registered one is computed
+    metric_names = tuple(plan.suite.metrics) or tuple(m.name for m in plugins.metrics)
     store.start_run(
         {**plan.suite.model_dump(mode="json"), "cells": [c.id for c in plan.cells]},
         {**provenance.collect(plugins.versions()), "metric_variant": plan.suite.evaluation.variant},

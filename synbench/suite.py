@@ -150,7 +150,10 @@ class Suite(_Strict):
     seeds: Seeds = Field(5, description="Seed count (seeds 0..N−1) or an explicit list of seeds.")
     agents: list[AgentEntry] = Field(min_length=1)
     algorithms: dict[str, AlgorithmEntry] = Field(min_length=1)
-    metrics: list[str] = Field(default_factory=list, description="Extra metrics beyond the standard ones.")
+    metrics: list[str] = Field(
+        default_factory=list,
+        description="Per-checkpoint metrics to compute (registered names); empty = every registered metric.",
+    )
     training: Training
     evaluation: Evaluation = Field(default_factory=Evaluation)
     profiles: dict[str, Profile] = Field(default_factory=dict)

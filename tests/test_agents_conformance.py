@@ -72,6 +72,8 @@ def test_synbench_agents_json_documents_parameters_actuators_dt_and_windows():
     assert dof["choices"] == [2, 4, 6, 8] and dof["valid"] == "one of 2, 4, 6, 8"
     assert arm2d["defaults"]["window"] == {"kind": "fixed", "start": 300, "distance": None, "length": 400}
     assert arm2d["defaults"]["performance"] == "tracking_rms" and arm2d["defaults"]["tracked_site"]
+    assert (arm2d["performance_direction"], arm2d["performance_unit"]) == ("lower", "m")
+    assert listed["halfcheetah"]["performance_direction"] == "higher"
     hc = listed["halfcheetah"]["defaults"]
     assert hc["actuator_names"] == ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
     assert hc["dt"] == pytest.approx(0.05) and hc["window"]["distance"] == 25.0

@@ -152,3 +152,15 @@ def test_flagged_checkpoints_can_be_excluded_from_run_level_metrics():
     assert excluded["dsa"] == pytest.approx(3.21 - 2.66) and excluded["sea"] == pytest.approx(0.55)
     assert excluded["fsa"] == pytest.approx(3.21) and excluded["performance"] == 106.0
     assert excluded["flagged_checkpoints"] == 1.0
+
+
+def test_a_suite_can_select_which_metrics_are_computed(fake_plugins, tmp_path):
+    text = FAKE_SUITE.read_text().replace('[suite]\nname = "fake"', '[suite]\nname = "fake"')
+    text = text.replace("seeds = 2\n", 'seeds = 1\nmetrics = ["energy", "performance"]\n', 1)
+    suite = tmp_path / "selected.toml"
+    suite.write_text(text)
+    execute(plan_run(suite, out=tmp_path / "out"), plugins=fake_plugins)
+    store = Store.open(tmp_path / "out")
+    checkpoint = store.checkpoints(store.cells()[0]["id"])[0]
+    assert set(checkpoint["metrics"]) == {"sa", "spatial_sa", "window_length", "energy", "performance"}
+    store.close()

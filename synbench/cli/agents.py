@@ -15,6 +15,7 @@ def describe_agents() -> list[dict[str, Any]]:
     """Every registered agent, described with its default parameters (JSON-ready)."""
     from synbench.api import resolve_parameters
     from synbench.plugins import load_plugins
+    from synbench.standard_metrics import PERFORMANCE_DIRECTIONS, PERFORMANCE_UNITS
 
     plugins = load_plugins()
     described = []
@@ -29,6 +30,8 @@ def describe_agents() -> list[dict[str, Any]]:
                 "description": agent.description,
                 "parameters": [{**asdict(p), "valid": p.valid_values()} for p in specs],
                 "defaults": asdict(info),
+                "performance_direction": PERFORMANCE_DIRECTIONS.get(info.performance),
+                "performance_unit": PERFORMANCE_UNITS.get(info.performance),
             }
         )
     return described
