@@ -11,7 +11,6 @@ env steps (summed over the envs), like ``synbench_sb3``'s checkpoints.
 from __future__ import annotations
 
 import contextlib
-import random
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import torch
 
+from synbench.randomness import preserved_random_state
 from synbench_rsl_rl.vec_env import GymnasiumVecEnv
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -125,36 +125,21 @@ def isolated_rng(runner: OnPolicyRunner, vec_env: GymnasiumVecEnv) -> Iterator[N
     """Run a block without disturbing any random stream that training draws from.
 
     rsl-rl draws its action noise and mini-batch permutations from torch's global RNG; the envs draw their
-    reset noise from their own ``np_random``. Saved and restored: torch's CPU RNG (and the CUDA RNGs if
-    CUDA is initialised), numpy's global RNG, Python's ``random``, the ``np_random`` Generators of each
-    training env (and its spaces), the train/eval mode of the runner's actor and critic, and torch's grad
-    mode. A Generator that did not exist yet is removed again.
+    reset noise from their own ``np_random``. Saved and restored (:func:`synbench.randomness.
+    preserved_random_state`): torch's CPU RNG (and the CUDA RNGs if CUDA is initialised), numpy's global
+    RNG, Python's ``random``, the ``np_random`` Generators of each training env (and its spaces); and the
+    train/eval mode of the runner's actor and critic and torch's grad mode.
     """
-    torch_state = torch.get_rng_state()
-    cuda_states = torch.cuda.get_rng_state_all() if torch.cuda.is_initialized() else None
-    numpy_state = np.random.get_state()
-    python_state = random.getstate()
-    saved = []
-    for owner in _generators(vec_env):
-        generator = getattr(owner, "_np_random", None)
-        state = generator.bit_generator.state if isinstance(generator, np.random.Generator) else None
-        saved.append((owner, generator, state))
+    streams = [(torch.get_rng_state, torch.set_rng_state)]
+    if torch.cuda.is_initialized():
+        streams.append((torch.cuda.get_rng_state_all, torch.cuda.set_rng_state_all))
     modules = [runner.alg.actor, runner.alg.critic]
     modes = [module.training for module in modules]
     grad_enabled = torch.is_grad_enabled()
     try:
-        yield
+        with preserved_random_state(_generators(vec_env), streams):
+            yield
     finally:
-        torch.set_rng_state(torch_state)
-        if cuda_states is not None:
-            torch.cuda.set_rng_state_all(cuda_states)
-        np.random.set_state(numpy_state)
-        random.setstate(python_state)
-        for owner, generator, state in saved:
-            if hasattr(owner, "_np_random"):
-                owner._np_random = generator
-            if state is not None:
-                generator.bit_generator.state = state
         for module, mode in zip(modules, modes, strict=True):
             module.train(mode)
         torch.set_grad_enabled(grad_enabled)

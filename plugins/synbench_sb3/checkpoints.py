@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import random
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 
 from synbench.api import CheckpointCallback
+from synbench.randomness import preserved_random_state
 
 
 class SB3Policy:
@@ -103,35 +103,20 @@ def _generators(model: BaseAlgorithm) -> list[Any]:
 def isolated_rng(model: BaseAlgorithm) -> Iterator[None]:
     """Run a block without disturbing any random stream that training draws from.
 
-    Saves and restores: torch's CPU RNG (and CUDA RNGs if CUDA is initialised), numpy's global RNG, Python's
-    ``random``, the ``np_random`` Generators of the model's spaces and of each training env (and its spaces),
-    ``model.policy``'s train/eval mode and torch's grad mode. A Generator that did not exist yet is removed
-    again.
+    Saves and restores (:func:`synbench.randomness.preserved_random_state`): torch's CPU RNG (and CUDA RNGs
+    if CUDA is initialised), numpy's global RNG, Python's ``random``, the ``np_random`` Generators of the
+    model's spaces and of each training env (and its spaces); and ``model.policy``'s train/eval mode and
+    torch's grad mode.
     """
-    torch_state = torch.get_rng_state()
-    cuda_states = torch.cuda.get_rng_state_all() if torch.cuda.is_initialized() else None
-    numpy_state = np.random.get_state()
-    python_state = random.getstate()
-    saved = []
-    for owner in _generators(model):
-        generator = getattr(owner, "_np_random", None)
-        state = generator.bit_generator.state if isinstance(generator, np.random.Generator) else None
-        saved.append((owner, generator, state))
+    streams = [(torch.get_rng_state, torch.set_rng_state)]
+    if torch.cuda.is_initialized():
+        streams.append((torch.cuda.get_rng_state_all, torch.cuda.set_rng_state_all))
     training = model.policy.training
     grad_enabled = torch.is_grad_enabled()
     try:
-        yield
+        with preserved_random_state(_generators(model), streams):
+            yield
     finally:
-        torch.set_rng_state(torch_state)
-        if cuda_states is not None:
-            torch.cuda.set_rng_state_all(cuda_states)
-        np.random.set_state(numpy_state)
-        random.setstate(python_state)
-        for owner, generator, state in saved:
-            if hasattr(owner, "_np_random"):
-                owner._np_random = generator
-            if state is not None:
-                generator.bit_generator.state = state
         model.policy.set_training_mode(training)
         torch.set_grad_enabled(grad_enabled)
 
