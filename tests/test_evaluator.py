@@ -155,7 +155,9 @@ def test_flagged_checkpoints_can_be_excluded_from_run_level_metrics():
 
 
 def test_a_suite_can_select_which_metrics_are_computed(fake_plugins, tmp_path):
-    text = FAKE_SUITE.read_text().replace("seeds = 2\n", 'seeds = 1\nmetrics = ["energy", "performance"]\n', 1)
+    text = FAKE_SUITE.read_text().replace(
+        "seeds = 2\n", 'seeds = 1\nmetrics = ["energy", "performance"]\n', 1
+    )
     suite = tmp_path / "selected.toml"
     suite.write_text(text)
     execute(plan_run(suite, out=tmp_path / "out"), plugins=fake_plugins)
