@@ -108,4 +108,4 @@ def test_pd_next_to_sac_in_the_arm_suite(tmp_path):
     pd_cells = [c for c in report["cells"] if c["algorithm"] == "pd"]
     assert all([cp["step"] for cp in c["checkpoints"]] == [0] for c in pd_cells)
     rendered = run_cli("report", str(out), "--format", "rich")
-    assert "E-E index" in rendered.stdout and "RMS error" in rendered.stdout
+    assert "E-E index" in rendered.stdout and "RMS error [m]" in rendered.stdout  # brackets not eaten

@@ -49,6 +49,7 @@ class RichReporter:
     def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
         """Print the leaderboard tables to ``stream``."""
         from rich.console import Console
+        from rich.markup import escape
         from rich.table import Table
 
         # a terminal gets its own width; a file or pipe gets one wide enough for 8 "mean ± sd" columns
@@ -61,11 +62,11 @@ class RichReporter:
             highlight=False,
         )
         for table in report["tables"]:
-            out = Table(title=f"{table['agent']}", title_justify="left", show_lines=False)
+            out = Table(title=escape(str(table["agent"])), title_justify="left", show_lines=False)
             out.add_column("algorithm")
             out.add_column("n", justify="right")
             for column in table["columns"]:
-                out.add_column(column_title(table, column, report["units"]), justify="right")
+                out.add_column(escape(column_title(table, column, report["units"])), justify="right")
             best = {column: best_rows(table, column) for column in table["columns"]}
             for i, row in enumerate(table["rows"]):
                 values = [mean_sd(row["metrics"][c]) for c in table["columns"]]
@@ -74,9 +75,11 @@ class RichReporter:
                     for v, c in zip(values, table["columns"], strict=True)
                 ]
                 n = str(row["n"]) + (f" (+{row['pending']} pending)" if row["pending"] else "")
-                out.add_row(row["algorithm"], n, *values)
+                out.add_row(escape(row["algorithm"]), n, *values)
             for cells in comparison_rows(table):
-                out.add_row(f"[dim]p: {cells[0]}[/]", "", *[f"[dim]{c}[/]" for c in cells[1:]])
+                out.add_row(
+                    f"[dim]p: {escape(cells[0])}[/]", "", *[f"[dim]{escape(c)}[/]" for c in cells[1:]]
+                )
             console.print(out)
             for note in (
                 _windows_note(report, table["agent"]),
@@ -84,7 +87,7 @@ class RichReporter:
                 small_sample_note(table),
             ):
                 if note:
-                    console.print(f"  [dim]{note}[/]", highlight=False)
+                    console.print(f"  [dim]{escape(note)}[/]", highlight=False)
 
 
 class MarkdownReporter:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.text import Text
 
@@ -46,7 +47,7 @@ def run(
     )
     console = Console(stderr=True, quiet=quiet)
     console.print(
-        f"[bold]{plan.suite.suite.name}[/] ({plan.suite.profile or 'no profile'}): "
+        f"[bold]{escape(plan.suite.suite.name)}[/] ({plan.suite.profile or 'no profile'}): "
         f"{len(plan.cells)} cells, {len(plan.skipped)} already done, {len(plan.to_run)} to run "
         f"→ {plan.out}",
         highlight=False,
