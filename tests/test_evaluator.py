@@ -165,3 +165,19 @@ def test_a_suite_can_select_which_metrics_are_computed(fake_plugins, tmp_path):
     checkpoint = store.checkpoints(store.cells()[0]["id"])[0]
     assert set(checkpoint["metrics"]) == {"sa", "spatial_sa", "window_length", "energy", "performance"}
     store.close()
+
+
+def test_csv_report_has_one_row_per_cell_with_run_metrics(fake_plugins, tmp_path):
+    import csv
+    import io
+
+    execute(plan_run(FAKE_SUITE, out=tmp_path), plugins=fake_plugins)
+    store = Store.open(tmp_path)
+    report = build_report(store)
+    store.close()
+    buffer = io.StringIO()
+    fake_plugins.reporters.get("csv").render(report, buffer)
+    rows = list(csv.DictReader(io.StringIO(buffer.getvalue())))
+    assert [r["cell"] for r in rows] == [c["id"] for c in report["cells"]]
+    assert all(float(r["fsa"]) == pytest.approx(2.0) for r in rows)
+    assert rows[2]["agent_params"] == '{"joints": 2}' and rows[0]["dsa"] != ""

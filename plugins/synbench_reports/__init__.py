@@ -1,4 +1,4 @@
-"""synbench_reports: the first-party reporters (rich terminal tables, Markdown, JSON)."""
+"""synbench_reports: the first-party reporters (rich terminal tables, Markdown, JSON, CSV)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from synbench.hookspecs import Register
 
 @hookimpl
 def register_reporters(register: Register) -> None:
-    """Register the rich, md and json reporters."""
-    from synbench_reports.reporters import JsonReporter, MarkdownReporter, RichReporter
+    """Register the rich, md, json and csv reporters."""
+    from synbench_reports.reporters import CsvReporter, JsonReporter, MarkdownReporter, RichReporter
 
-    for reporter in (RichReporter(), MarkdownReporter(), JsonReporter()):
+    for reporter in (RichReporter(), MarkdownReporter(), JsonReporter(), CsvReporter()):
         register(reporter)

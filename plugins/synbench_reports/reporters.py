@@ -1,4 +1,4 @@
-"""The reporters: rich (terminal), Markdown and JSON renderings of a JSON report."""
+"""The reporters: rich (terminal), Markdown, JSON and CSV renderings of a JSON report."""
 
 from __future__ import annotations
 
@@ -141,10 +141,44 @@ class JsonReporter:
         stream.write("\n")
 
 
+class CsvReporter:
+    """One row per cell: identity, status and every run-level metric (for pandas, R, spreadsheets)."""
+
+    name = "csv"
+    description = "one CSV row per cell with its run-level metrics"
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Write the header and one row per cell of the report's run."""
+        import csv
+
+        metrics = sorted({name for cell in report["cells"] for name in cell["run_metrics"]})
+        writer = csv.writer(stream, lineterminator="\n")
+        writer.writerow(
+            ["cell", "agent", "agent_label", "agent_params", "algorithm", "seed", "status", *metrics]
+        )
+        for cell in report["cells"]:
+            values = [
+                "" if cell["run_metrics"].get(m) is None else repr(cell["run_metrics"][m]) for m in metrics
+            ]
+            params = json.dumps(cell["agent_params"], sort_keys=True)
+            writer.writerow(
+                [
+                    cell["id"],
+                    cell["agent"],
+                    cell["agent_label"],
+                    params,
+                    cell["algorithm"],
+                    cell["seed"],
+                    cell["status"],
+                    *values,
+                ]
+            )
+
+
 def _jsonable(value: Any) -> Any:
     if hasattr(value, "tolist"):
         return value.tolist()
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-__all__ = ["JsonReporter", "MarkdownReporter", "RichReporter", "fmt"]
+__all__ = ["CsvReporter", "JsonReporter", "MarkdownReporter", "RichReporter", "fmt"]
