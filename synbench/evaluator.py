@@ -467,7 +467,7 @@ class CellRunner:
         self.collector = RolloutCollector(
             eval_env, self.settings.rollouts, self.settings.steps, seed, self.info.dt
         )
-        workdir = self.store.cell_dir(cell.id) / "work"
+        workdir = self.store.cell_dir(cell.id) / "scratch"
         workdir.mkdir(parents=True, exist_ok=True)
         checkpoints = cell.checkpoints if self.algorithm.needs_training else (0,)
         context = TrainContext(
