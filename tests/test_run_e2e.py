@@ -29,6 +29,23 @@ CHECKPOINT_METRICS = (
 )
 
 
+def wait_for_a_checkpoint(out, process, timeout: float = 240) -> int:
+    """Poll the store (read-only, never creating it) until a checkpoint is stored; return how many are."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.5)
+        if not (out / "synbench.db").exists():
+            continue
+        try:
+            with sqlite3.connect(f"file:{out / 'synbench.db'}?mode=ro", uri=True, timeout=5) as db:
+                stored = db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
+        except sqlite3.OperationalError:
+            continue
+        if stored >= 1:
+            return stored
+    return 0
+
+
 def finished_times(out) -> dict[str, float]:
     with sqlite3.connect(out / "synbench.db") as db:
         return dict(db.execute("SELECT id, finished FROM cells"))
@@ -96,18 +113,7 @@ def test_a_killed_run_resumes_without_duplicates_or_corruption(tmp_path):
     process = subprocess.Popen(
         command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
     )
-    deadline = time.monotonic() + 240
-    stored = 0
-    while time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.5)
-        if (out / "synbench.db").exists():
-            try:
-                with sqlite3.connect(out / "synbench.db", timeout=5) as db:
-                    stored = db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
-            except sqlite3.OperationalError:
-                continue
-            if stored >= 1:
-                break
+    stored = wait_for_a_checkpoint(out, process)
     assert process.poll() is None, f"the run ended before it could be killed: {process.stderr.read()}"
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
@@ -167,15 +173,7 @@ def test_ctrl_c_stops_at_once_keeps_finished_work_and_resumes(tmp_path):
     process = subprocess.Popen(
         command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.5)
-        try:
-            with sqlite3.connect(out / "synbench.db", timeout=5) as db:
-                if db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0] >= 1:
-                    break
-        except sqlite3.OperationalError:
-            continue
+    assert wait_for_a_checkpoint(out, process) >= 1, process.stderr.read()
     process.send_signal(signal.SIGINT)
     started = time.monotonic()
     _, stderr = process.communicate(timeout=60)
