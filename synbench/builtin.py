@@ -1,8 +1,8 @@
-"""The core's own plugin: the standard metrics and the local executor, registered like any plugin's."""
+"""The core's own plugin: the standard metrics and the executors, registered like any plugin's."""
 
 from __future__ import annotations
 
-from synbench.executors import LocalExecutor
+from synbench.executors import LocalExecutor, RayExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.standard_metrics import STANDARD_METRICS
 
@@ -16,5 +16,6 @@ def register_metrics(register: Register) -> None:
 
 @hookimpl
 def register_executors(register: Register) -> None:
-    """Register the local executor."""
+    """Register the local and the Ray executors."""
     register(LocalExecutor())
+    register(RayExecutor())

@@ -1,4 +1,4 @@
-"""Cell executors: the local process pool (default). Ray comes as an optional executor for clusters."""
+"""Cell executors: the local process pool (default) and Ray (for clusters, with the ``ray`` extra)."""
 
 from __future__ import annotations
 
@@ -32,3 +32,45 @@ class LocalExecutor:
             futures = [pool.submit(function, item) for item in items]
             for future in as_completed(futures):
                 yield future.result()
+
+
+class RayExecutor:
+    """Runs cells as Ray tasks, on a local Ray instance or the cluster named by ``RAY_ADDRESS``.
+
+    Each cell is one task holding ``job.num_threads`` CPUs (the number of torch threads the cell uses);
+    at most ``workers`` cells are in flight at once. Every task writes its results into the same results
+    directory, so on a multi-node cluster ``--out`` must be on storage every node sees (e.g. NFS). Needs
+    the ``ray`` extra: ``pip install "synbench[ray]"``.
+    """
+
+    name = "ray"
+    description = "Ray tasks: a local Ray instance, or the cluster at RAY_ADDRESS (shared --out needed)"
+
+    def map(self, function: Callable[[Any], Any], items: list[Any], workers: int) -> Iterator[Any]:
+        """Submit up to ``workers`` tasks at a time; yield results in completion order."""
+        if os.environ.get("RAY_ADDRESS") == "":  # Ray rejects an empty address; empty means "local"
+            del os.environ["RAY_ADDRESS"]
+        try:
+            import ray
+        except ImportError:
+            from synbench.errors import DependencyNotInstalled
+
+            raise DependencyNotInstalled(
+                'the ray executor needs Ray: run `pip install "synbench[ray]"`'
+            ) from None
+        if not ray.is_initialized():
+            ray.init(
+                address=os.environ.get("RAY_ADDRESS"),
+                include_dashboard=False,
+                log_to_driver=False,
+                configure_logging=False,
+            )
+        pending: list[Any] = []
+        queue = list(items)
+        while queue or pending:
+            while queue and len(pending) < max(1, workers):
+                item = queue.pop(0)
+                cpus = max(1, int(getattr(item, "num_threads", 1)))
+                pending.append(ray.remote(num_cpus=cpus)(function).remote(item))
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])

@@ -126,11 +126,16 @@ def _execute(
     threads = threads_per_worker(workers)
     jobs = [CellJob(c, str(plan.out), metric_names, threads, save_models) for c in plan.to_run]
     outcomes: list[CellOutcome] = []
-    worker = threading.Thread(
-        target=lambda: outcomes.extend(plugins.executors.get(executor).map(run_cell_job, jobs, workers)),
-        daemon=True,
-        name="synbench-cells",
-    )
+    failure: list[BaseException] = []
+    chosen = plugins.executors.get(executor)
+
+    def run_all() -> None:
+        try:
+            outcomes.extend(chosen.map(run_cell_job, jobs, workers))
+        except BaseException as exc:  # the executor itself failed: re-raised in the calling thread
+            failure.append(exc)
+
+    worker = threading.Thread(target=run_all, daemon=True, name="synbench-cells")
     started = time.perf_counter()
     worker.start()
     total = sum(
@@ -141,6 +146,8 @@ def _execute(
         if on_progress is not None:
             on_progress(_progress(store, plan.to_run, total, outcomes, time.perf_counter() - started))
     store.close()
+    if failure:
+        raise failure[0]
     return outcomes
 
 

@@ -181,3 +181,25 @@ def test_csv_report_has_one_row_per_cell_with_run_metrics(fake_plugins, tmp_path
     assert [r["cell"] for r in rows] == [c["id"] for c in report["cells"]]
     assert all(float(r["fsa"]) == pytest.approx(2.0) for r in rows)
     assert rows[2]["agent_params"] == '{"joints": 2}' and rows[0]["dsa"] != ""
+
+
+def test_an_executor_that_fails_makes_the_run_fail_instead_of_leaving_cells_pending(fake_plugins, tmp_path):
+    from synbench import hookimpl
+    from synbench.plugins import create_plugin_manager
+
+    class Broken:
+        name = "broken"
+        description = "raises"
+
+        def map(self, function, items, workers):
+            raise RuntimeError("cluster unreachable")
+            yield  # a generator, like the real executors
+
+    class Plugin:
+        @hookimpl
+        def register_executors(self, register):
+            register(Broken())
+
+    plugins = create_plugin_manager(extra=(Plugin(),))
+    with pytest.raises(RuntimeError, match="cluster unreachable"):
+        execute(plan_run(FAKE_SUITE, out=tmp_path, plugins=plugins), executor="broken", plugins=plugins)

@@ -29,6 +29,7 @@ def run(
     seeds: int = typer.Option(None, "--seeds", min=1, help="Override the number of seeds (0..N−1)."),
     out: Path = typer.Option(None, "--out", help="Results directory (default results/<suite name>)."),
     workers: int = typer.Option(1, "--workers", min=1, help="Cells run in parallel processes."),
+    executor: str = typer.Option("local", "--executor", help="Where cells run: local, ray, ..."),
     force: bool = typer.Option(False, "--force", help="Recompute cells that are already finished."),
     report_format: str = typer.Option("rich", "--format", help="Leaderboard format at the end."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no leaderboard."),
@@ -42,6 +43,7 @@ def run(
 
     plugins = load_plugins()
     plugins.reporters.get(report_format)
+    plugins.executors.get(executor)
     plan = plan_run(
         suite, profile=profile, algorithms=algo or None, seeds=seeds, out=out, force=force, plugins=plugins
     )
@@ -77,7 +79,7 @@ def run(
                     eta=_format_eta(p.eta),
                 )
 
-            outcomes = execute(plan, workers=workers, plugins=plugins, on_progress=show)
+            outcomes = execute(plan, workers=workers, executor=executor, plugins=plugins, on_progress=show)
     failed = [o for o in outcomes if o.status != "done"]
     for outcome in failed:
         console.print(Text.assemble((f"cell {outcome.cell_id} failed: ", "red"), str(outcome.error)))
