@@ -25,6 +25,7 @@ from synbench.api import (
     Reporter,
     TrainContext,
     WindowSpec,
+    continuous_action_problem,
     resolve_parameters,
 )
 from synbench.errors import (
@@ -60,6 +61,7 @@ __all__ = [
     "UnknownNameError",
     "WindowSpec",
     "__version__",
+    "continuous_action_problem",
     "hookimpl",
     "resolve_parameters",
 ]

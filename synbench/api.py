@@ -232,6 +232,32 @@ class Policy(Protocol):
         ...
 
 
+def continuous_action_problem(algorithm: str, agent: str, space: Any, bounds_use: str) -> str | None:
+    """Why ``space`` is not a continuous action space with finite bounds, or ``None`` if it is one.
+
+    Duck-typed on ``low``/``high`` (``gymnasium.spaces.Box``), so the core needs no Gymnasium import; the
+    shared check behind the ``incompatibility`` of algorithms that output real-valued actions.
+
+    Args:
+        algorithm: the algorithm's name, for the message.
+        agent: the agent's name, for the message.
+        space: the env's ``action_space``.
+        bounds_use: what the algorithm does with the bounds, e.g. ``"it clips actions to them"``.
+    """
+    low, high = getattr(space, "low", None), getattr(space, "high", None)
+    if low is None or high is None or not np.issubdtype(np.asarray(low).dtype, np.floating):
+        return (
+            f"{algorithm} needs a continuous action space (a bounded gymnasium.spaces.Box), but agent "
+            f"'{agent}' has {space}."
+        )
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+        return (
+            f"{algorithm} needs finite action bounds ({bounds_use}), but agent '{agent}' has an unbounded "
+            f"{space}."
+        )
+    return None
+
+
 CheckpointCallback = Callable[[int, Policy], None]
 """Called by an algorithm at each checkpoint with (env steps so far, deterministic policy)."""
 

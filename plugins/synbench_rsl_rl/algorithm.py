@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from synbench.api import AgentInfo, ParameterSpec, TrainContext
+from synbench.api import AgentInfo, ParameterSpec, TrainContext, continuous_action_problem
 from synbench.errors import InvalidParameterError, SynbenchError
 from synbench_rsl_rl.hyperparameters import (
     PPO_HYPERPARAMETERS,
@@ -129,17 +129,11 @@ class PPOAlgorithm:
         """
         from gymnasium import spaces
 
-        space = env.action_space
-        if not isinstance(space, spaces.Box):
-            return (
-                f"{self.name} needs a continuous action space (a bounded gymnasium.spaces.Box), but agent "
-                f"'{agent.name}' has {space}."
-            )
-        if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):
-            return (
-                f"{self.name} needs finite action bounds (it clips actions to them), but agent "
-                f"'{agent.name}' has an unbounded {space}."
-            )
+        problem = continuous_action_problem(
+            self.name, agent.name, env.action_space, "it clips actions to them"
+        )
+        if problem:
+            return problem
         if not isinstance(env.observation_space, spaces.Box):
             return (
                 f"{self.name} needs a gymnasium.spaces.Box observation (its MLPs take a flat vector), but "

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from synbench.api import AgentInfo, ParameterSpec, TrainContext
+from synbench.api import AgentInfo, ParameterSpec, TrainContext, continuous_action_problem
 from synbench.errors import SynbenchError
 from synbench_sb3.hyperparameters import (
     PPO_HYPERPARAMETERS,
@@ -71,20 +71,9 @@ class _SB3Algorithm(ABC):
         SAC and TD3 need a continuous action space: a ``gymnasium.spaces.Box`` with finite bounds (the
         policy squashes its output to them).
         """
-        from gymnasium import spaces
-
-        space = env.action_space
-        if not isinstance(space, spaces.Box):
-            return (
-                f"{self.name} needs a continuous action space (a bounded gymnasium.spaces.Box), but agent "
-                f"'{agent.name}' has {space}."
-            )
-        if not (np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))):
-            return (
-                f"{self.name} needs finite action bounds (it squashes actions into them), but agent "
-                f"'{agent.name}' has an unbounded {space}."
-            )
-        return None
+        return continuous_action_problem(
+            self.name, agent.name, env.action_space, "it squashes actions into them"
+        )
 
     def train(self, context: TrainContext) -> None:
         """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule.

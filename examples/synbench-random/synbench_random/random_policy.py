@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from synbench import AgentInfo, ParameterSpec, TrainContext, resolve_parameters
+from synbench import AgentInfo, ParameterSpec, TrainContext, continuous_action_problem, resolve_parameters
 
 
 class RandomPolicy:
@@ -52,14 +52,9 @@ class UniformRandom:
 
     def incompatibility(self, agent: AgentInfo, env: Any) -> str | None:
         """Needs bounded continuous actions."""
-        space = env.action_space
-        if (
-            not hasattr(space, "low")
-            or not np.all(np.isfinite(space.low))
-            or not np.all(np.isfinite(space.high))
-        ):
-            return f"needs a bounded continuous action space, got {space}"
-        return None
+        return continuous_action_problem(
+            self.name, agent.name, env.action_space, "it draws actions inside them"
+        )
 
     def train(self, context: TrainContext) -> None:
         """Hand out the random policy once, at step 0."""
