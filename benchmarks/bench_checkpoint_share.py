@@ -16,8 +16,10 @@ import time
 from pathlib import Path
 
 from synbench.api import resolve_parameters
-from synbench.evaluator import Cell, RolloutCollector, analyse_synergy, settings_for
-from synbench.plugins import load_plugins
+from synbench.cells import evaluation_settings
+from synbench.collector import RolloutCollector
+from synbench.plugins import create_plugin_manager
+from synbench.suite import Evaluation
 
 
 def main() -> None:
@@ -31,7 +33,7 @@ def main() -> None:
     from stable_baselines3 import SAC
 
     torch.set_num_threads(1)
-    plugins = load_plugins()
+    plugins = create_plugin_manager()
     agent = plugins.agents.get("halfcheetah")
     params = resolve_parameters(agent.parameters(), {}, "halfcheetah")
     info = agent.info(params)
@@ -57,30 +59,14 @@ def main() -> None:
         def save(self, path):
             return None
 
-    evaluation = {
-        "rollouts": args.rollouts,
-        "steps": args.steps,
-        "components": None,
-        "variant": "reference",
-        "rule": "simpson",
-        "signal": "ctrl",
-        "align": "peak",
-        "window": None,
-        "static_distance": 1.0,
-        "static_signal_std": 0.01,
-        "exclude_flagged": False,
-        "seed": 1,
-    }
-    cell = Cell("bench", "halfcheetah", "HC", params, "sac", {}, 0, 1, (1,), evaluation)
-    settings = settings_for(cell, info)
+    settings = evaluation_settings(Evaluation(rollouts=args.rollouts, steps=args.steps, seed=1), info)
     collector = RolloutCollector(agent.make_env(params), args.rollouts, args.steps, 1, info.dt)
     with tempfile.TemporaryDirectory() as tmp:
         started = time.perf_counter()
         batch = collector.collect(Policy())
         rollout_seconds = time.perf_counter() - started
-        analyse_synergy(batch, info, settings)
-        for registration in plugins.metrics:
-            registration.obj.compute(batch, info, settings)
+        for metric in plugins.metrics.in_registration_order():  # the synergy analysis included
+            metric.compute(batch, info, settings)
         batch.save(Path(tmp) / "r.npz")
         eval_seconds = time.perf_counter() - started
 

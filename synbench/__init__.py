@@ -12,11 +12,13 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0+unknown"
 
+from synbench.algorithm_base import AlgorithmBase
 from synbench.api import (
     SIGNALS_KEY,
     Agent,
     AgentInfo,
     Algorithm,
+    CheckpointCallback,
     EvaluationSettings,
     Executor,
     Metric,
@@ -37,13 +39,30 @@ from synbench.errors import (
     UnknownNameError,
 )
 from synbench.hookspecs import Register, hookimpl
+from synbench.hyperparameters import defaults as hyperparameter_defaults
+from synbench.hyperparameters import hyperparameter
+from synbench.hyperparameters import resolve as resolve_hyperparameters
+from synbench.metric_table import REDUCTIONS, RunLevel
+from synbench.parameter_kinds import KINDS as PARAMETER_KINDS
+from synbench.parameter_kinds import TypeCheck, parameter
+from synbench.parameter_kinds import boolean as check_bool
+from synbench.parameter_kinds import device as check_device
+from synbench.parameter_kinds import integer as check_int
+from synbench.parameter_kinds import layers as check_layers
+from synbench.parameter_kinds import number as check_number
+from synbench.parameter_kinds import string as check_str
+from synbench.randomness import env_rng_owners, preserved_random_state
 from synbench.rollout import RolloutBatch
 
 __all__ = [
+    "PARAMETER_KINDS",
+    "REDUCTIONS",
     "SIGNALS_KEY",
     "Agent",
     "AgentInfo",
     "Algorithm",
+    "AlgorithmBase",
+    "CheckpointCallback",
     "DependencyNotInstalled",
     "EvaluationSettings",
     "Executor",
@@ -55,13 +74,27 @@ __all__ = [
     "Register",
     "Reporter",
     "RolloutBatch",
+    "RunLevel",
     "SuiteError",
     "SynbenchError",
     "TrainContext",
+    "TypeCheck",
     "UnknownNameError",
     "WindowSpec",
     "__version__",
+    "check_bool",
+    "check_device",
+    "check_int",
+    "check_layers",
+    "check_number",
+    "check_str",
     "continuous_action_problem",
+    "env_rng_owners",
     "hookimpl",
+    "hyperparameter",
+    "hyperparameter_defaults",
+    "parameter",
+    "preserved_random_state",
+    "resolve_hyperparameters",
     "resolve_parameters",
 ]

@@ -71,6 +71,11 @@ class ParameterSpec:
         minimum: smallest valid value (inclusive), for numbers.
         maximum: largest valid value (inclusive), for numbers.
         exclusive_minimum: if true, ``minimum`` itself is not valid (e.g. a scale that must be > 0).
+        kind: what type the value must be, in words for messages (e.g. ``"an integer"``); ``None`` (the
+            default) means no type check. Given together with ``convert``; :func:`synbench.parameter` and
+            :func:`synbench.hyperparameter` fill both from a kind name such as ``"int"``.
+        convert: the type check: returns the value to use (possibly normalised, e.g. ``1e6`` →
+            ``1000000``) or raises ``TypeError``; it runs before the range and choices checks.
     """
 
     name: str
@@ -80,6 +85,28 @@ class ParameterSpec:
     minimum: float | None = None
     maximum: float | None = None
     exclusive_minimum: bool = False
+    kind: str | None = None
+    convert: Callable[[Any], Any] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if (self.kind is None) != (self.convert is None):
+            raise ValueError(
+                f"ParameterSpec '{self.name}': give kind (words such as 'an integer') and convert (the type "
+                "check) together, or neither for no type check"
+            )
+
+    @property
+    def spec(self) -> ParameterSpec:
+        """Deprecated: this spec itself (``hyperparameter(...)`` used to return an object holding it)."""
+        import warnings
+
+        warnings.warn(
+            "synbench.hyperparameters.hyperparameter(...) now returns the ParameterSpec itself; use it "
+            "directly instead of its .spec",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self
 
     def valid_values(self) -> str:
         """Describe the valid values in words, for error messages and listings."""
@@ -89,10 +116,35 @@ class ParameterSpec:
         high = "" if self.maximum is None else f"<= {self.maximum}"
         return " and ".join(p for p in (low, high) if p) or "any value"
 
-    def check(self, value: Any, owner: str) -> Any:
-        """Return ``value`` if valid, else raise :class:`InvalidParameterError` naming what is valid."""
+    def check(self, value: Any, owner: str, noun: str = "parameter") -> Any:
+        """Return the value to use if ``value`` is valid, else raise :class:`InvalidParameterError`.
+
+        Args:
+            value: the given value.
+            owner: who is configured, for messages, e.g. ``"agent 'halfcheetah'"``.
+            noun: what this is called in messages: ``"parameter"`` (agents) or ``"hyperparameter"``.
+
+        Returns:
+            ``value``, or what ``convert`` made of it (e.g. ``4`` for ``4.0`` of an ``int`` kind).
+
+        Raises:
+            InvalidParameterError: naming the parameter, what is valid and what was given.
+        """
+        if self.convert is not None:
+            try:
+                value = self.convert(value)
+            except TypeError:
+                words, got = self.valid_values(), type(value).__name__
+                valid = (
+                    f"{self.kind} (got {got})"
+                    if words == "any value"
+                    else f"{words} (it must be {self.kind}; got {got})"
+                )
+                raise InvalidParameterError(
+                    f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {valid}."
+                ) from None
         bad = InvalidParameterError(
-            f"{owner}: invalid value {value!r} for parameter '{self.name}'; valid: {self.valid_values()}."
+            f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {self.valid_values()}."
         )
         if self.choices is not None:
             if value not in self.choices or isinstance(value, bool) != isinstance(self.choices[0], bool):
@@ -111,7 +163,7 @@ class ParameterSpec:
 
 
 def resolve_parameters(
-    specs: Iterable[ParameterSpec], given: Mapping[str, Any], owner: str
+    specs: Iterable[ParameterSpec], given: Mapping[str, Any], owner: str, noun: str = "parameter"
 ) -> dict[str, Any]:
     """Merge ``given`` over the defaults of ``specs`` and validate every value.
 
@@ -119,13 +171,18 @@ def resolve_parameters(
         specs: the parameters the owner accepts.
         given: values from a suite file or ``gymnasium.make`` keyword arguments.
         owner: who is being configured (e.g. ``"agent 'halfcheetah'"``), used in error messages.
+        noun: what a parameter is called in messages (algorithms pass ``"hyperparameter"``).
 
     Returns:
-        A new dict with one entry per spec.
+        A new dict with one entry per spec (values as the specs' type checks returned them; defaults
+        copied, so callers may mutate them).
 
     Raises:
-        InvalidParameterError: for an unknown key or an invalid value, naming what is valid.
+        InvalidParameterError: for an unknown key (with a "did you mean" hint), a value of the wrong type
+            or an invalid value, naming what is valid.
     """
+    import copy
+
     by_name = {spec.name: spec for spec in specs}
     unknown = sorted(set(given) - set(by_name))
     if unknown:
@@ -133,10 +190,13 @@ def resolve_parameters(
 
         hint = did_you_mean(unknown[0], by_name)
         raise InvalidParameterError(
-            f"{owner}: unknown parameter '{unknown[0]}'.{hint} Valid parameters: "
+            f"{owner}: unknown {noun} '{unknown[0]}'.{hint} Valid {noun}s: "
             f"{', '.join(sorted(by_name)) or '(none)'}."
         )
-    return {name: spec.check(given.get(name, spec.default), owner) for name, spec in by_name.items()}
+    return {
+        name: spec.check(given[name] if name in given else copy.deepcopy(spec.default), owner, noun)
+        for name, spec in by_name.items()
+    }
 
 
 # --------------------------------------------------------------------------------------------------
@@ -270,8 +330,9 @@ class TrainContext:
         make_env: builds a fresh training env (unseeded; the algorithm seeds it from ``seed``).
         agent: what the env is.
         total_steps: training budget in env steps.
-        checkpoints: ascending env-step counts at which ``on_checkpoint`` must be called; the last
-            one equals ``total_steps``.
+        checkpoints: strictly ascending env-step counts (ints >= 0) at which ``on_checkpoint`` must be
+            called; the last one equals ``total_steps``. Checked when the context is built (a list or
+            other sequence of ints is stored as a tuple), so an algorithm can rely on it.
         seed: the cell's seed; the algorithm seeds its own RNGs (numpy, torch, env) from it.
         hyperparameters: resolved hyperparameters (defaults merged with the suite's).
         workdir: a scratch directory that belongs to this cell.
@@ -290,6 +351,49 @@ class TrainContext:
     num_threads: int
     on_checkpoint: CheckpointCallback
     device: str = "cpu"
+
+    def __post_init__(self) -> None:
+        """Enforce the schedule guarantees (see :func:`checked_schedule`)."""
+        self.checkpoints = checked_schedule(self.total_steps, self.checkpoints, "TrainContext")
+
+
+def checked_schedule(total_steps: Any, checkpoints: Any, owner: str) -> tuple[int, ...]:
+    """``checkpoints`` as a tuple of ints, if it is a valid schedule for a budget of ``total_steps``.
+
+    The guarantees every algorithm may rely on: ``total_steps`` is an int >= 0, and ``checkpoints`` a
+    non-empty, strictly ascending sequence of ints >= 0 (env steps) ending at ``total_steps``.
+
+    Raises:
+        ValueError: naming ``owner`` and the broken guarantee.
+    """
+    import itertools
+    import numbers
+
+    def is_int(value: Any) -> bool:
+        return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+    if not is_int(total_steps) or total_steps < 0:
+        raise ValueError(f"{owner}: total_steps must be an int >= 0 (env steps); got {total_steps!r}")
+    if isinstance(checkpoints, str | bytes) or not isinstance(checkpoints, Iterable):
+        raise ValueError(f"{owner}: checkpoints must be a tuple of env steps; got {checkpoints!r}")
+    steps = tuple(checkpoints)
+    problem = None
+    if not steps:
+        problem = "it is empty"
+    elif not all(is_int(step) for step in steps):
+        problem = "not every entry is an int"
+    elif steps[0] < 0:
+        problem = "it starts below 0"
+    elif any(b <= a for a, b in itertools.pairwise(steps)):
+        problem = "it is not strictly ascending"
+    elif steps[-1] != total_steps:
+        problem = f"it does not end at total_steps {total_steps}"
+    if problem is not None:
+        raise ValueError(
+            f"{owner}: checkpoints must be strictly ascending env steps (ints) in [0, {total_steps}] "
+            f"ending at total_steps {total_steps}, but {problem}: got {list(steps)}."
+        )
+    return tuple(int(step) for step in steps)
 
 
 @runtime_checkable
@@ -353,6 +457,8 @@ class EvaluationSettings:
         exclude_flagged: leave flagged checkpoints out of FSA/DSA/SEA.
         energy_measure: the denominator of ``performance_energy``: ``"energy"`` (J),
             ``"energy_ref"`` or ``"energy_index"``.
+        seed: seed offset of the evaluation envs; rollout r of training seed s resets with
+            ``seed + 1000·s + r`` (independent of training).
     """
 
     rollouts: int
@@ -367,17 +473,29 @@ class EvaluationSettings:
     static_signal_std: float
     exclude_flagged: bool
     energy_measure: Literal["energy", "energy_ref", "energy_index"] = "energy"
+    seed: int = 1_000_003
 
 
 @runtime_checkable
 class Metric(Protocol):
     """A per-checkpoint metric: one number from one checkpoint's rollouts.
 
+    A registered metric is the single source of truth about itself: the store, every report, the
+    statistics and ``synbench metrics`` read its declaration.
+
     Attributes:
-        name: registered name (a column in tables and the JSON report).
+        name: registered name (a key of each checkpoint's metrics).
         direction: ``"higher"`` or ``"lower"`` is better, or ``"neither"`` for a descriptive metric.
         unit: unit of the value (``""`` for dimensionless).
         description: one line.
+
+    Optional attributes (read with defaults, so a metric without them keeps working):
+        label: column heading (default ``name``).
+        run_level: a tuple of :class:`synbench.RunLevel` — how the series of checkpoint values becomes
+            run-level values (leaderboard columns); default: one value under ``name``, the final
+            checkpoint's. ``()`` declares no run-level value.
+        direction_by_task / label_by_task: overrides of ``direction`` / ``label`` per performance kind
+            (``"distance"``, ``"tracking_rms"``, ``"height_rms"``).
     """
 
     name: str

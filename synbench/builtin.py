@@ -1,16 +1,29 @@
-"""The core's own plugin: the standard metrics and the executors, registered like any plugin's."""
+"""The core's own plugin: the standard and synergy metrics and the executors, registered like any plugin's."""
 
 from __future__ import annotations
 
 from synbench.executors import LocalExecutor, RayExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.standard_metrics import STANDARD_METRICS
+from synbench.synergy_analysis import FLAGGED, SPATIAL_SURFACE_AREA, SURFACE_AREA, WINDOW_LENGTH
+
+_BY_NAME = {metric.name: metric for metric in STANDARD_METRICS}
+METRIC_ORDER = (
+    *(_BY_NAME[name] for name in ("performance", "performance_energy", "ee_index")),
+    *(_BY_NAME[name] for name in ("energy", "energy_ref", "energy_index")),
+    SURFACE_AREA,
+    SPATIAL_SURFACE_AREA,
+    *(_BY_NAME[name] for name in ("joint_correlation", "gait_phase", "return")),
+    FLAGGED,
+    WINDOW_LENGTH,
+)
+"""Registration order = the order of leaderboard columns (a plugin's metrics follow these)."""
 
 
 @hookimpl
 def register_metrics(register: Register) -> None:
-    """Register performance, return, energy, energy_ref, energy_index, performance_energy, ee_index."""
-    for metric in STANDARD_METRICS:
+    """Register the standard metrics (performance, energy, ...) and the synergy metrics (sa, ...)."""
+    for metric in METRIC_ORDER:
         register(metric)
 
 

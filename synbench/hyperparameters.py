@@ -4,13 +4,18 @@ An algorithm describes each hyperparameter once — name, default, description, 
 type it must be — and gets synbench's standard messages for unknown keys ("did you mean"), wrong types
 and values out of range::
 
-    from synbench.hyperparameters import hyperparameter, resolve
+    from synbench import hyperparameter, resolve_hyperparameters
 
     TABLE = (
         hyperparameter("learning_rate", 3e-4, "number", "Adam step size", minimum=0.0),
         hyperparameter("net_arch", [256, 256], "layers", "hidden layer widths"),
     )
-    resolve(TABLE, {"learning_rate": 1e-3}, "algorithm 'mine'")
+    resolve_hyperparameters(TABLE, {"learning_rate": 1e-3}, "algorithm 'mine'")
+
+A table is a tuple of :class:`~synbench.api.ParameterSpec` (the same specs agents use; ``hyperparameter``
+fills in their type check), so :class:`synbench.AlgorithmBase` can hold one as a class attribute. The
+names of this module (``hyperparameter``, ``resolve``, ``defaults``, ``KINDS``, the type checks) keep
+working; plugins import the top-level names of :mod:`synbench` instead.
 
 Only the standard library and synbench's API are imported here.
 """
@@ -18,21 +23,54 @@ Only the standard library and synbench's API are imported here.
 from __future__ import annotations
 
 import copy
-import math
-from collections.abc import Callable, Mapping
+import dataclasses
+import warnings
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from synbench.api import ParameterSpec
-from synbench.errors import InvalidParameterError, did_you_mean
+from synbench.api import ParameterSpec, resolve_parameters
+from synbench.parameter_kinds import (
+    KINDS,
+    TypeCheck,
+    boolean,
+    device,
+    integer,
+    layers,
+    number,
+    parameter,
+    string,
+)
 
-Checker = Callable[[Any], Any]
+__all__ = [
+    "KINDS",
+    "Checker",
+    "Hyperparameter",
+    "boolean",
+    "defaults",
+    "device",
+    "hyperparameter",
+    "integer",
+    "layers",
+    "number",
+    "resolve",
+    "string",
+]
+
+Checker = TypeCheck
 """Returns the value to use (possibly normalised, e.g. ``1e6`` → ``1000000``) or raises ``TypeError``."""
+
+hyperparameter = parameter
+"""``hyperparameter(name, default, kind, description, kinds=KINDS, **limits) -> ParameterSpec``: one typed
+hyperparameter (see :func:`synbench.parameter_kinds.parameter`)."""
 
 
 @dataclass(frozen=True)
 class Hyperparameter:
-    """One hyperparameter: its :class:`~synbench.api.ParameterSpec` and a type check.
+    """Deprecated: a :class:`~synbench.api.ParameterSpec` and a type check, held side by side.
+
+    :func:`hyperparameter` now returns one ParameterSpec with ``kind`` and ``convert`` set; build that
+    instead. Tables that still hold these objects keep working in :func:`resolve` and :func:`defaults`.
 
     Attributes:
         spec: name, default, description and numeric range or choices (checked by ``ParameterSpec.check``).
@@ -44,104 +82,38 @@ class Hyperparameter:
     kind: str
     convert: Checker
 
+    def __post_init__(self) -> None:
+        warnings.warn(
+            "synbench.hyperparameters.Hyperparameter is deprecated: describe a hyperparameter with "
+            "synbench.hyperparameter(name, default, kind, description, **limits), which returns a "
+            "ParameterSpec with its type check",
+            DeprecationWarning,
+            stacklevel=3,
+        )
 
-# --------------------------------------------------------------------------------------------------
-# Type checks
-# --------------------------------------------------------------------------------------------------
-def integer(value: Any) -> int:
-    """Accept an int, or an integral float such as TOML's ``1e6``; reject bools and everything else."""
-    if isinstance(value, bool):
-        raise TypeError
-    if isinstance(value, int):
-        return value
-    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
-        return int(value)
-    raise TypeError
-
-
-def number(value: Any) -> float:
-    """Accept an int or a finite float (not a bool, not a string)."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise TypeError
-    return float(value)
+    def as_spec(self) -> ParameterSpec:
+        """The one ParameterSpec that checks both the type and the range or choices."""
+        return dataclasses.replace(self.spec, kind=self.kind, convert=self.convert)
 
 
-def boolean(value: Any) -> bool:
-    """Accept ``True`` or ``False`` only (not 0/1, not ``"true"``)."""
-    if not isinstance(value, bool):
-        raise TypeError
-    return value
+def specs_of(table: Iterable[ParameterSpec | Hyperparameter]) -> tuple[ParameterSpec, ...]:
+    """The table as ParameterSpecs (deprecated :class:`Hyperparameter` items converted)."""
+    return tuple(item.as_spec() if isinstance(item, Hyperparameter) else item for item in table)
 
 
-def string(value: Any) -> str:
-    """Accept a string (its choices are checked by the spec)."""
-    if not isinstance(value, str):
-        raise TypeError
-    return value
-
-
-def layers(value: Any) -> list[int]:
-    """Accept a non-empty list of positive layer widths."""
-    if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
-        raise TypeError
-    widths = [integer(width) for width in value]
-    if any(width < 1 for width in widths):
-        raise TypeError
-    return widths
-
-
-def device(value: Any) -> str | None:
-    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
-    if value is None:
-        return None
-    if not isinstance(value, str) or not value.strip():
-        raise TypeError
-    return value
-
-
-KINDS: dict[str, tuple[str, Checker]] = {
-    "int": ("an integer", integer),
-    "number": ("a number", number),
-    "bool": ("true or false", boolean),
-    "str": ("a string", string),
-    "layers": ("a non-empty list of positive integers", layers),
-    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", device),
-}
-"""The standard kinds: name → (words for messages, type check). Plugins may pass their own."""
-
-
-def hyperparameter(
-    name: str,
-    default: Any,
-    kind: str,
-    description: str,
-    kinds: Mapping[str, tuple[str, Checker]] = KINDS,
-    **limits: Any,
-) -> Hyperparameter:
-    """Describe one hyperparameter.
-
-    Args:
-        name: its key in suite files.
-        default: its default value.
-        kind: a key of ``kinds`` (``"int"``, ``"number"``, ``"bool"``, ``"str"``, ``"layers"``, ``"device"``).
-        description: one line for listings and docs.
-        kinds: the kinds to look ``kind`` up in (:data:`KINDS` plus a plugin's own).
-        **limits: ``minimum``, ``maximum``, ``exclusive_minimum`` or ``choices`` of the ParameterSpec.
-    """
-    words, convert = kinds[kind]
-    return Hyperparameter(ParameterSpec(name, default, description, **limits), words, convert)
-
-
-def defaults(table: tuple[Hyperparameter, ...]) -> dict[str, Any]:
+def defaults(table: Iterable[ParameterSpec | Hyperparameter]) -> dict[str, Any]:
     """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
-    return {item.spec.name: copy.deepcopy(item.spec.default) for item in table}
+    return {spec.name: copy.deepcopy(spec.default) for spec in specs_of(table)}
 
 
-def resolve(table: tuple[Hyperparameter, ...], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
+def resolve(
+    table: Iterable[ParameterSpec | Hyperparameter], given: Mapping[str, Any], owner: str
+) -> dict[str, Any]:
     """Merge ``given`` over the defaults of ``table`` and validate every value.
 
     Args:
-        table: the algorithm's hyperparameters.
+        table: the algorithm's hyperparameters (from :func:`hyperparameter`; an untyped ParameterSpec has no
+            type check).
         given: values from a suite (may be partial or already merged with the defaults).
         owner: who is configured, for messages, e.g. ``"algorithm 'sac'"``.
 
@@ -150,29 +122,6 @@ def resolve(table: tuple[Hyperparameter, ...], given: Mapping[str, Any], owner: 
 
     Raises:
         InvalidParameterError: for an unknown key (with a "did you mean" hint and the valid keys), a
-            value of the wrong type, or a value out of range.
+            value of the wrong type, or a value out of range; the message says "hyperparameter".
     """
-    valid = {item.spec.name: item for item in table}
-    unknown = sorted(set(given) - set(valid))
-    if unknown:
-        raise InvalidParameterError(
-            f"{owner}: unknown hyperparameter '{unknown[0]}'.{did_you_mean(unknown[0], valid)} "
-            f"Valid hyperparameters: {', '.join(sorted(valid))}."
-        )
-    resolved: dict[str, Any] = {}
-    for name, item in valid.items():
-        value = given.get(name, item.spec.default)
-        try:
-            converted = item.convert(value)
-        except TypeError:
-            raise InvalidParameterError(
-                f"{owner}: hyperparameter '{name}' must be {item.kind}{_range_words(item.spec)}; "
-                f"got {value!r} ({type(value).__name__})."
-            ) from None
-        resolved[name] = item.spec.check(converted, owner)  # numeric range / choices
-    return resolved
-
-
-def _range_words(spec: ParameterSpec) -> str:
-    words = spec.valid_values()
-    return "" if words == "any value" else f" ({words})"
+    return resolve_parameters(specs_of(table), given, owner, noun="hyperparameter")

@@ -1,55 +1,26 @@
 """Results → the JSON report: per-agent tables of algorithms × metrics with statistics (no rendering).
 
 The report is a plain dict (schema in docs/results.md, ``schema_version`` below); every reporter renders
-from it alone, so ``synbench report`` can be re-run at any time without training.
+from it alone, so ``synbench report`` can be re-run at any time without training. Which run-level metrics
+exist, their labels, units, directions and which are leaderboard columns come from the run's metric
+table as the store recorded it (:mod:`synbench.metric_table`), never from a list kept here.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from typing import Any
 
 import numpy as np
 
+from synbench.metric_table import RunMetricDefinition, run_definitions_from_dicts
 from synbench.metrics import stats
-from synbench.metrics.synergy import DIRECTIONS as SYNERGY_DIRECTIONS
-from synbench.standard_metrics import PERFORMANCE_DIRECTIONS, STANDARD_METRICS
 from synbench.store import Store
 
 REPORT_SCHEMA = "synbench.report"
 REPORT_SCHEMA_VERSION = 1
-
-TABLE_COLUMNS: dict[str, tuple[str, ...]] = {
-    "distance": ("performance", "performance_energy", "energy", "fsa", "dsa", "sea"),
-    "tracking_rms": ("performance", "ee_index", "energy", "fsa", "dsa", "sea"),
-    "height_rms": ("performance", "energy", "energy_ref", "fsa", "dsa", "sea"),
-}
-"""Leaderboard columns per performance kind, in order (run-level metrics of each cell)."""
-
-ALL_COLUMNS = (
-    "performance",
-    "performance_energy",
-    "ee_index",
-    "energy",
-    "energy_ref",
-    "energy_index",
-    "fsa",
-    "dsa",
-    "sea",
-    "spatial_sa",
-    "joint_correlation",
-    "gait_phase",
-    "return",
-    "flagged_checkpoints",
-)
-"""Every run-level metric summarised in the report; columns not in a table are its extra columns."""
-
-_DIRECTIONS: dict[str, str] = {m.name: m.direction for m in STANDARD_METRICS}
-_DIRECTIONS.update(SYNERGY_DIRECTIONS)
-_DIRECTIONS["flagged_checkpoints"] = "lower"
-_UNITS: dict[str, str] = {m.name: m.unit for m in STANDARD_METRICS}
-_UNITS.update(fsa="", dsa="", sea="", spatial_sa="", flagged_checkpoints="")
 
 
 def _finite(values: list[float | None]) -> list[float]:
@@ -64,7 +35,10 @@ def _summary(values: list[float], seed: int) -> dict[str, Any]:
     return {"mean": s.mean, "sd": None if math.isnan(s.sd) else s.sd, "n": s.n, "ci": ci, "values": values}
 
 
-def _comparisons(rows: list[dict[str, Any]], columns: tuple[str, ...], test: str) -> list[dict[str, Any]]:
+def _comparisons(
+    rows: list[dict[str, Any]], columns: list[str], test: str, group: str
+) -> list[dict[str, Any]]:
+    """Every pair of algorithms × every column, Holm-adjusted within this group of columns."""
     found = []
     for column in columns:
         for a, b in itertools.combinations(rows, 2):
@@ -78,10 +52,9 @@ def _comparisons(rows: list[dict[str, Any]], columns: tuple[str, ...], test: str
                 "statistic": None,
                 "hedges_g": None,
                 "warning": None,
+                "holm_group": group,
             }
             if len(xa) >= 2 and len(xb) >= 2:
-                import warnings
-
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", stats.SmallSampleWarning)  # reported in "warning"
                     warnings.simplefilter("ignore", RuntimeWarning)  # SciPy on a constant sample (e.g. PD)
@@ -113,8 +86,8 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         test: the two-sample test between algorithms (``"welch"``, ``"student"``, ``"mannwhitney"``).
     """
     run = store.latest_run()
+    definitions = run_definitions_from_dicts(run["metric_table"]["run"])
     cells = store.cells(run["cells"])
-    columns = ALL_COLUMNS
     cell_entries = []
     for cell in cells:
         checkpoints = store.checkpoints(cell["id"])
@@ -124,50 +97,54 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
     tables = []
     for label in dict.fromkeys(c["agent_label"] for c in cell_entries):
         members = [c for c in cell_entries if c["agent_label"] == label]
-        rows = []
-        for algorithm in dict.fromkeys(c["algorithm"] for c in members):
-            done = [c for c in members if c["algorithm"] == algorithm and c["status"] == "done"]
-            metrics = {
-                col: _summary(_finite([c["run_metrics"].get(col) for c in done]), seed=len(rows))
-                for col in columns
-            }
-            rows.append(
-                {
-                    "algorithm": algorithm,
-                    "n": len(done),
-                    "seeds": [c["seed"] for c in done],
-                    "metrics": metrics,
-                    "pending": sum(c["status"] != "done" for c in members if c["algorithm"] == algorithm),
-                }
-            )
-        performance_kind = _performance_kind(members)
-        shown = TABLE_COLUMNS.get(performance_kind, TABLE_COLUMNS["distance"])
-        directions = {col: _DIRECTIONS.get(col, "higher") for col in columns}
-        directions["performance"] = PERFORMANCE_DIRECTIONS.get(performance_kind, "higher")
-        tables.append(
-            {
-                "agent": label,
-                "agent_name": members[0]["agent"],
-                "params": members[0]["agent_params"],
-                "performance_kind": performance_kind,
-                "columns": list(shown),
-                "extra_columns": [c for c in ALL_COLUMNS if c not in shown],
-                "directions": directions,
-                "rows": rows,
-                "comparisons": _comparisons(rows, shown, test),
-            }
-        )
+        tables.append(_table(label, members, definitions, test))
     return {
         "schema": REPORT_SCHEMA,
         "schema_version": REPORT_SCHEMA_VERSION,
         "suite": {k: run["suite"].get(k) for k in ("suite", "profile", "seeds", "training", "evaluation")},
         "provenance": run["provenance"],
         "test": test,
-        "units": {col: _UNITS.get(col, "") for col in columns},
+        "units": {d.name: d.unit for d in definitions},
+        "metrics": [d.as_dict() for d in definitions],
+        "checkpoint_metrics": run["metric_table"].get("checkpoint", []),
         "tables": tables,
         "cells": cell_entries,
     }
 
 
-def _performance_kind(members: list[dict[str, Any]]) -> str:
-    return str(members[0].get("performance", "distance"))
+def _table(
+    label: str, members: list[dict[str, Any]], definitions: tuple[RunMetricDefinition, ...], test: str
+) -> dict[str, Any]:
+    """One leaderboard: the algorithms run on one agent configuration, over their finished seeds."""
+    rows = []
+    for algorithm in dict.fromkeys(c["algorithm"] for c in members):
+        done = [c for c in members if c["algorithm"] == algorithm and c["status"] == "done"]
+        metrics = {
+            d.name: _summary(_finite([c["run_metrics"].get(d.name) for c in done]), seed=len(rows))
+            for d in definitions
+        }
+        rows.append(
+            {
+                "algorithm": algorithm,
+                "n": len(done),
+                "seeds": [c["seed"] for c in done],
+                "metrics": metrics,
+                "pending": sum(c["status"] != "done" for c in members if c["algorithm"] == algorithm),
+            }
+        )
+    kind = str(members[0].get("performance", "distance"))
+    shown = [d.name for d in definitions if d.shown_for(kind)]
+    extra = [d.name for d in definitions if not d.shown_for(kind)]
+    return {
+        "agent": label,
+        "agent_name": members[0]["agent"],
+        "params": members[0]["agent_params"],
+        "performance_kind": kind,
+        "columns": shown,
+        "extra_columns": extra,
+        "directions": {d.name: d.direction_for(kind) for d in definitions},
+        "labels": {d.name: d.label_for(kind) for d in definitions},
+        "rows": rows,
+        "comparisons": _comparisons(rows, shown, test, "columns")
+        + _comparisons(rows, extra, test, "extra_columns"),
+    }

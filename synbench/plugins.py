@@ -8,17 +8,23 @@ third-party plugin takes. Two environment variables choose what loads:
 
 A plugin that fails to import, declares a hook that does not exist, or raises while registering is
 reported (``synbench plugins`` shows it as broken) and skipped; it never stops synbench.
+
+What was loaded is recorded as a :class:`PluginSelection` (``Plugins.selection``): a small picklable
+value that rebuilds exactly the same plugin set in a worker process or a Ray task, whatever that
+process's environment says.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 import traceback
-from collections.abc import Callable
+import types
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pluggy
 
@@ -26,6 +32,9 @@ from synbench import hookspecs
 from synbench.api import Agent, Algorithm, Executor, Metric, Reporter
 from synbench.errors import PluginError
 from synbench.registry import Registry
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.metric_table import MetricTable
 
 ENTRY_POINT_GROUP = "synbench"
 BUILTIN_PLUGINS = ("synbench.builtin",)
@@ -61,9 +70,48 @@ class PluginStatus:
     registered: dict[str, list[str]] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class ModuleRef:
+    """A plugin module carried by its import name (modules cannot be pickled)."""
+
+    name: str
+
+
+@dataclass(frozen=True)
+class PluginSelection:
+    """Which plugins to load; :meth:`load` builds the same :class:`Plugins` in any process.
+
+    Attributes:
+        load_entrypoints: load plugins declared under the ``synbench`` entry-point group.
+        allow: load only these entry-point names (``SYNBENCH_LOAD_PLUGINS``); ``None`` = all.
+        block: never load these (``SYNBENCH_DISABLE_PLUGINS``).
+        extra: plugin objects registered by hand (modules as :class:`ModuleRef`); picklable.
+    """
+
+    load_entrypoints: bool = True
+    allow: frozenset[str] | None = None
+    block: frozenset[str] = frozenset()
+    extra: tuple[Any, ...] = ()
+
+    @classmethod
+    def from_environment(cls, load_entrypoints: bool = True, extra: Sequence[Any] = ()) -> PluginSelection:
+        """The selection this process's ``SYNBENCH_LOAD_PLUGINS`` / ``SYNBENCH_DISABLE_PLUGINS`` ask for."""
+        allow = _names_from_env("SYNBENCH_LOAD_PLUGINS")
+        return cls(
+            load_entrypoints=load_entrypoints,
+            allow=None if allow is None else frozenset(allow),
+            block=frozenset(_names_from_env("SYNBENCH_DISABLE_PLUGINS") or ()),
+            extra=tuple(ModuleRef(p.__name__) if isinstance(p, types.ModuleType) else p for p in extra),
+        )
+
+    def load(self) -> Plugins:
+        """Build the plugin manager and the registries of this selection."""
+        return _create(self)
+
+
 @dataclass
 class Plugins:
-    """Everything the loaded plugins registered, plus their status."""
+    """Everything the loaded plugins registered, plus their status and the selection that loaded them."""
 
     manager: pluggy.PluginManager
     agents: Registry[Agent]
@@ -72,6 +120,18 @@ class Plugins:
     reporters: Registry[Reporter]
     executors: Registry[Executor]
     statuses: dict[str, PluginStatus]
+    selection: PluginSelection = field(default_factory=PluginSelection)
+
+    def metric_table(self, names: Sequence[str] | None = None) -> MetricTable:
+        """The metric table of the registered metrics named ``names`` (default: all), in registration order.
+
+        Raises:
+            PluginError: if two metrics declare one run-level name, or a declaration is invalid.
+        """
+        from synbench.metric_table import build_metric_table
+
+        chosen = [m for m in self.metrics.in_registration_order() if names is None or m.name in names]
+        return build_metric_table(chosen, self.metrics.plugin_of)
 
     def registry(self, kind: str) -> Registry[Any]:
         """The registry of ``kind`` (``"agents"``, ``"algorithms"``, ...)."""
@@ -95,9 +155,10 @@ def _error_text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
-def _load_entry_points(pm: pluggy.PluginManager, statuses: dict[str, PluginStatus]) -> None:
-    allow = _names_from_env("SYNBENCH_LOAD_PLUGINS")
-    block = _names_from_env("SYNBENCH_DISABLE_PLUGINS") or set()
+def _load_entry_points(
+    pm: pluggy.PluginManager, statuses: dict[str, PluginStatus], selection: PluginSelection
+) -> None:
+    allow, block = selection.allow, selection.block
     for ep in sorted(metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
         dist = getattr(ep, "dist", None)
         status = PluginStatus(ep.name, dist.name if dist else None, dist.version if dist else None)
@@ -140,6 +201,10 @@ def create_plugin_manager(load_entrypoints: bool = True, extra: tuple[Any, ...] 
         load_entrypoints: load plugins declared under the ``synbench`` entry-point group.
         extra: plugin objects (modules or instances) to register by hand, e.g. fakes in tests.
     """
+    return PluginSelection.from_environment(load_entrypoints, extra).load()
+
+
+def _create(selection: PluginSelection) -> Plugins:
     pm = pluggy.PluginManager(hookspecs.PROJECT)
     pm.add_hookspecs(hookspecs)
     statuses: dict[str, PluginStatus] = {}
@@ -147,16 +212,20 @@ def create_plugin_manager(load_entrypoints: bool = True, extra: tuple[Any, ...] 
         module = __import__(module_name, fromlist=["_"])
         pm.register(module, name=module_name)
         statuses[module_name] = PluginStatus(module_name, "synbench", _synbench_version())
-    if load_entrypoints:
-        _load_entry_points(pm, statuses)
-    for plugin in extra:
+    if selection.load_entrypoints:
+        _load_entry_points(pm, statuses, selection)
+    for plugin in selection.extra:
+        if isinstance(plugin, ModuleRef):
+            plugin = importlib.import_module(plugin.name)
         name = pm.register(plugin)
         statuses[name] = PluginStatus(name, None, None)
     _quarantine_unknown_hooks(pm, statuses)
-    return _build_registries(pm, statuses)
+    return _build_registries(pm, statuses, selection)
 
 
-def _build_registries(pm: pluggy.PluginManager, statuses: dict[str, PluginStatus]) -> Plugins:
+def _build_registries(
+    pm: pluggy.PluginManager, statuses: dict[str, PluginStatus], selection: PluginSelection
+) -> Plugins:
     plugins = Plugins(
         manager=pm,
         agents=Registry("agent", Agent),
@@ -165,10 +234,11 @@ def _build_registries(pm: pluggy.PluginManager, statuses: dict[str, PluginStatus
         reporters=Registry("reporter", Reporter),
         executors=Registry("executor", Executor),
         statuses=statuses,
+        selection=selection,
     )
     for hook_name, kind in _HOOK_KINDS.items():
         registry = plugins.registry(kind)
-        for impl in reversed(getattr(pm.hook, hook_name).get_hookimpls()):  # registration order
+        for impl in getattr(pm.hook, hook_name).get_hookimpls():  # registration order (pluggy calls LIFO)
             status = statuses[impl.plugin_name]
             if status.status != "ok":
                 continue
@@ -201,7 +271,11 @@ _CACHED: Plugins | None = None
 
 
 def load_plugins(refresh: bool = False) -> Plugins:
-    """The process-wide plugins, loaded once (``refresh=True`` loads again)."""
+    """The process-wide plugins, loaded once (``refresh=True`` loads again).
+
+    A convenience for interactive use and tests; synbench's own run path never uses this cache: it
+    passes its :class:`Plugins` (and, to workers, their :class:`PluginSelection`) explicitly.
+    """
     global _CACHED
     if _CACHED is None or refresh:
         _CACHED = create_plugin_manager()

@@ -29,6 +29,21 @@ def unique(owners: Iterable[Any]) -> list[Any]:
     return list(seen.values())
 
 
+def env_rng_owners(envs: Iterable[Any]) -> list[Any]:
+    """The objects of Gymnasium envs whose ``_np_random`` Generator training may draw from.
+
+    For each env: the env, ``env.unwrapped`` and the env's action and observation spaces, without repeats;
+    pass them as ``owners`` to :func:`preserved_random_state`. Duck-typed (no Gymnasium import).
+
+    Args:
+        envs: the training envs (e.g. ``vec_env.envs`` of a ``DummyVecEnv``).
+    """
+    owners: list[Any] = []
+    for env in envs:
+        owners += [env, getattr(env, "unwrapped", env), env.action_space, env.observation_space]
+    return unique(owners)
+
+
 @contextlib.contextmanager
 def preserved_random_state(owners: Iterable[Any] = (), extra: Iterable[StatePair] = ()) -> Iterator[None]:
     """Run a block, then restore every random stream it may have touched.

@@ -69,6 +69,10 @@ class Registry(Generic[T]):
         """All registered names, sorted."""
         return sorted(self._entries)
 
+    def in_registration_order(self) -> list[T]:
+        """The registered objects in the order they were registered (built-ins first, then plugins)."""
+        return [entry.obj for entry in self._entries.values()]
+
     def __contains__(self, name: object) -> bool:
         return name in self._entries
 

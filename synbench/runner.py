@@ -12,11 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from synbench import provenance
-from synbench.evaluator import Cell, CellJob, CellOutcome, expand_cells, run_cell_job
+from synbench.cell_runner import CellJob, CellOutcome, run_cell_job
+from synbench.cells import Cell, expand_cells
 from synbench.executors import threads_per_worker
-from synbench.plugins import Plugins, load_plugins
+from synbench.plugins import Plugins, create_plugin_manager
 from synbench.store import Store, exclusive_run
 from synbench.suite import Suite, load_suite
+from synbench.synergy_analysis import SYNERGY_METRICS
 
 
 @dataclass
@@ -67,7 +69,7 @@ def plan_run(
     plugins: Plugins | None = None,
 ) -> RunPlan:
     """Load, validate and expand a suite; decide which cells run (all with ``force``)."""
-    plugins = plugins or load_plugins()
+    plugins = plugins or create_plugin_manager()
     suite = load_suite(suite_path, profile)
     if seeds is not None:
         suite = suite.model_copy(update={"seeds": seeds})
@@ -98,11 +100,11 @@ def execute(
         plan: from :func:`plan_run`.
         workers: cells run at once; each gets ``cores // workers`` torch threads (at least 1).
         executor: the registered executor to use.
-        plugins: the loaded plugins.
+        plugins: the loaded plugins; workers rebuild exactly this set from ``plugins.selection``.
         on_progress: called about once per second with a :class:`Progress`.
         save_models: store each checkpoint's model file.
     """
-    plugins = plugins or load_plugins()
+    plugins = plugins or create_plugin_manager()
     with exclusive_run(plan.out):
         return _execute(plan, workers, executor, plugins, on_progress, save_models)
 
@@ -116,15 +118,17 @@ def _execute(
     save_models: bool,
 ) -> list[CellOutcome]:
     store = Store.create(plan.out)
-    # the suite's `metrics` selects per-checkpoint metrics; by default every registered one is computed
-    metric_names = tuple(plan.suite.metrics) or tuple(m.name for m in plugins.metrics)
+    metric_names = selected_metrics(plan.suite, plugins)
     store.start_run(
         {**plan.suite.model_dump(mode="json"), "cells": [c.id for c in plan.cells]},
         {**provenance.collect(plugins.versions()), "metric_variant": plan.suite.evaluation.variant},
         [c.as_dict() for c in plan.cells],
+        plugins.metric_table(metric_names).as_dict(),
     )
     threads = threads_per_worker(workers)
-    jobs = [CellJob(c, str(plan.out), metric_names, threads, save_models) for c in plan.to_run]
+    jobs = [
+        CellJob(c, str(plan.out), metric_names, threads, save_models, plugins.selection) for c in plan.to_run
+    ]
     outcomes: list[CellOutcome] = []
     failure: list[BaseException] = []
     chosen = plugins.executors.get(executor)
@@ -138,9 +142,7 @@ def _execute(
     worker = threading.Thread(target=run_all, daemon=True, name="synbench-cells")
     started = time.perf_counter()
     worker.start()
-    total = sum(
-        len(c.checkpoints) if plugins.algorithms.get(c.algorithm).needs_training else 1 for c in plan.to_run
-    )
+    total = sum(len(c.schedule.checkpoints) for c in plan.to_run)
     while worker.is_alive():
         worker.join(timeout=1.0)
         if on_progress is not None:
@@ -151,22 +153,24 @@ def _execute(
     return outcomes
 
 
+def selected_metrics(suite: Suite, plugins: Plugins) -> tuple[str, ...]:
+    """The per-checkpoint metrics a run computes, in registration (= column) order.
+
+    The synergy metrics always; of the others, the suite's ``metrics`` list, or every registered one.
+    """
+    always = {m.name for m in SYNERGY_METRICS}
+    chosen = set(suite.metrics) | always if suite.metrics else None
+    return tuple(
+        m.name for m in plugins.metrics.in_registration_order() if chosen is None or m.name in chosen
+    )
+
+
 def _progress(
     store: Store, cells: list[Cell], total: int, outcomes: list[CellOutcome], elapsed: float
 ) -> Progress:
-    ids = [c.id for c in cells]
-    counts, latest = dict.fromkeys(ids, 0), dict.fromkeys(ids, 0)
-    if ids:
-        marks = ",".join("?" * len(ids))
-        query = (
-            "SELECT cell_id, COUNT(*), MAX(step) FROM checkpoints "
-            f"WHERE cell_id IN ({marks}) GROUP BY cell_id"
-        )
-        for cell_id, count, step in store.connection.execute(query, ids):
-            counts[cell_id], latest[cell_id] = count, step
-    statuses = {c["id"]: c["status"] for c in store.cells(ids)}
-    running = {cid: latest[cid] for cid in ids if statuses.get(cid) == "running"}
-    return Progress(sum(counts.values()), total, running, list(outcomes), elapsed)
+    progress = store.progress([c.id for c in cells])
+    running = {cid: p.latest_step for cid, p in progress.items() if p.status == "running"}
+    return Progress(sum(p.checkpoints for p in progress.values()), total, running, list(outcomes), elapsed)
 
 
 def run_suite(suite_path: Path, **options: object) -> tuple[RunPlan, list[CellOutcome]]:

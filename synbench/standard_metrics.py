@@ -1,16 +1,18 @@
 """The standard per-checkpoint metrics (DESIGN.md §3), as Metric objects over a RolloutBatch.
 
 Each value is computed per rollout and then averaged over the R rollouts. The synergy areas (``sa``,
-``spatial_sa``) are not here: they need the checkpoint's window, which the evaluator computes once.
+``spatial_sa``) are in :mod:`synbench.synergy_analysis`: they share one analysis of the checkpoint's window.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from synbench.api import AgentInfo, Direction, EvaluationSettings
+from synbench.metric_table import RunLevel
 from synbench.metrics import energy
 from synbench.rollout import RolloutBatch
 
@@ -20,6 +22,12 @@ PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
     "height_rms": "lower",
 }
 PERFORMANCE_UNITS = {"distance": "m", "tracking_rms": "m", "height_rms": "m"}
+PERFORMANCE_LABELS = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}
+
+
+def _extra(name: str) -> tuple[RunLevel, ...]:
+    """The final checkpoint's value, summarised in a leaderboard's extra columns."""
+    return (RunLevel(name, column="extra"),)
 
 
 def performance_per_rollout(batch: RolloutBatch, agent: AgentInfo) -> np.ndarray:
@@ -42,6 +50,10 @@ class Performance:
     direction: Direction = "higher"
     unit: str = "m"
     description: str = "running: distance Σ v_x·dt (m, higher); tracking/squat: RMS error (m, lower)"
+    label: str = "performance"
+    label_by_task: Mapping[str, str] = field(default_factory=lambda: dict(PERFORMANCE_LABELS))
+    direction_by_task: Mapping[str, Direction] = field(default_factory=lambda: dict(PERFORMANCE_DIRECTIONS))
+    run_level: tuple[RunLevel, ...] = (RunLevel("performance"),)
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts of the per-rollout performance."""
@@ -56,6 +68,8 @@ class Return:
     direction: Direction = "higher"
     unit: str = ""
     description: str = "undiscounted return Σ_t r_t of the env's reward"
+    label: str = "return"
+    run_level: tuple[RunLevel, ...] = _extra("return")
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts."""
@@ -70,6 +84,8 @@ class Energy:
     direction: Direction = "lower"
     unit: str = "J"
     description: str = "mechanical work Σ|τ·q̇|·dt over physics substeps (J)"
+    label: str = "energy"
+    run_level: tuple[RunLevel, ...] = (RunLevel("energy"),)
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts."""
@@ -102,6 +118,8 @@ class EnergyRef:
     direction: Direction = "lower"
     unit: str = "ctrl·rad"
     description: str = "reference-code proxy Σ|a|·|Δq| of ctrl and joint angles (squat tasks: Σ Δq²)"
+    label: str = "energy (ref.)"
+    run_level: tuple[RunLevel, ...] = (RunLevel("energy_ref", tasks=("height_rms",)),)
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts."""
@@ -116,6 +134,8 @@ class EnergyIndex:
     direction: Direction = "lower"
     unit: str = "ctrl²"
     description: str = "energy index Σ a² of the applied control"
+    label: str = "energy index"
+    run_level: tuple[RunLevel, ...] = _extra("energy_index")
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts."""
@@ -130,6 +150,8 @@ class PerformanceEnergy:
     direction: Direction = "higher"
     unit: str = "m/J"
     description: str = "performance / energy (running tasks), per rollout then averaged"
+    label: str = "perf./energy"
+    run_level: tuple[RunLevel, ...] = (RunLevel("performance_energy", tasks=("distance",)),)
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts of distance / energy (``settings.energy_measure``).
@@ -152,6 +174,8 @@ class EEIndex:
     direction: Direction = "higher"
     unit: str = "1/(m·J)"
     description: str = "(1 / RMS tracking error) / energy (tracking tasks)"
+    label: str = "E-E index"
+    run_level: tuple[RunLevel, ...] = (RunLevel("ee_index", tasks=("tracking_rms",)),)
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts; ``None`` for tasks without a tracking error."""
@@ -180,6 +204,8 @@ class JointCorrelation:
     direction: Direction = "higher"
     unit: str = ""
     description: str = "Pearson r of shoulder and elbow flexion angles over each rollout (arms)"
+    label: str = "joint r"
+    run_level: tuple[RunLevel, ...] = _extra("joint_correlation")
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts; ``None`` without a declared pair or for a constant angle."""
@@ -201,6 +227,8 @@ class GaitPhase:
     direction: Direction = "neither"
     unit: str = ""
     description: str = "Pearson r of left and right thigh source signals (+1 gallop, −1 trot)"
+    label: str = "gait phase"
+    run_level: tuple[RunLevel, ...] = _extra("gait_phase")
 
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts; ``None`` without a declared pair or for a constant signal."""
@@ -226,3 +254,4 @@ STANDARD_METRICS = (
     JointCorrelation(),
     GaitPhase(),
 )
+"""The standard metrics (synbench.builtin registers them in leaderboard-column order)."""

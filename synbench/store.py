@@ -11,6 +11,11 @@ Layout (documented in docs/results.md)::
 Every write is a transaction (or temp file + rename); a cell is marked ``done`` only in the same
 transaction that writes its run-level metrics, so an interrupted run never leaves a half-finished cell
 that looks finished. Several worker processes may write at once (WAL, busy timeout).
+
+Schema versions: 2 records each run's metric table (``runs.metric_table_json``). A version-1 store (synbench
+0.1.0 before the metric table) is read as it is, its runs getting the metric table that version computed
+(:data:`LEGACY_METRIC_TABLE_V1`), and is migrated in place — one additive ``ALTER TABLE`` — the first time
+``synbench run`` writes to it.
 """
 
 from __future__ import annotations
@@ -30,14 +35,15 @@ from typing import Any
 
 from synbench.errors import StoreError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 DB_NAME = "synbench.db"
+_MIGRATABLE = (1,)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS runs (
     id INTEGER PRIMARY KEY AUTOINCREMENT, started REAL NOT NULL, profile TEXT,
-    suite_json TEXT NOT NULL, provenance_json TEXT NOT NULL
+    suite_json TEXT NOT NULL, provenance_json TEXT NOT NULL, metric_table_json TEXT
 );
 CREATE TABLE IF NOT EXISTS run_cells (
     run_id INTEGER NOT NULL REFERENCES runs(id), cell_id TEXT NOT NULL, position INTEGER NOT NULL,
@@ -79,6 +85,8 @@ class CheckpointRecord:
         flagged: whether the checkpoint is flagged (near-static); ``flag_reason`` says why.
         metrics: metric name → value (``None`` where not applicable).
         curves: curve kind (``"spatiotemporal_r2"``, ``"spatial_r2"``, ``"spatial_loadings"``) → values.
+        rollout_file, model_file: paths relative to the store root (``None`` if not written).
+        eval_seconds: wall time of the checkpoint's evaluation.
     """
 
     step: int
@@ -90,6 +98,15 @@ class CheckpointRecord:
     rollout_file: str | None
     model_file: str | None
     eval_seconds: float
+
+
+@dataclass(frozen=True)
+class CellProgress:
+    """How far one cell is: its status, checkpoints stored and the env steps of the latest one."""
+
+    status: str | None
+    checkpoints: int
+    latest_step: int
 
 
 def _clean(value: float | None) -> float | None:
@@ -164,11 +181,14 @@ class Store:
         """Open ``root`` for writing, creating the directory and the schema if needed."""
         store = cls(root)
         store.root.mkdir(parents=True, exist_ok=True)
+        store._check_schema(allow_missing=True, allow_old=True)
         store.connection.executescript(_SCHEMA)
         with store.transaction() as db:
             row = db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
                 db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            elif int(row[0]) in _MIGRATABLE:
+                store._migrate(db, int(row[0]))
         store._check_schema()
         return store
 
@@ -181,15 +201,37 @@ class Store:
                 f"{store.root}: not a synbench results directory (no {DB_NAME}). "
                 f"Run `synbench run SUITE --out {store.root}` first."
             )
-        store._check_schema()
+        store._check_schema(allow_old=True)
         return store
 
-    def _check_schema(self) -> None:
+    def _migrate(self, db: sqlite3.Connection, version: int) -> None:
+        """Upgrade a store of an older schema version in place (additive only; inside a transaction)."""
+        if version == 1:
+            columns = {row[1] for row in db.execute("PRAGMA table_info(runs)")}
+            if "metric_table_json" not in columns:
+                db.execute("ALTER TABLE runs ADD COLUMN metric_table_json TEXT")
+        db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
+
+    @property
+    def schema_version(self) -> int | None:
+        """The store's schema version (``None`` for a database without synbench's meta table)."""
         try:
             row = self.connection.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+        except sqlite3.OperationalError:
+            return None
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.db_path}: not a readable synbench database ({exc})") from None
-        version = int(row[0]) if row else None
+        return int(row[0]) if row else None
+
+    def _check_schema(self, allow_missing: bool = False, allow_old: bool = False) -> None:
+        try:
+            version = self.schema_version
+        except StoreError:
+            raise
+        if version is None and allow_missing:
+            return
+        if allow_old and version in _MIGRATABLE:
+            return
         if version != SCHEMA_VERSION:
             raise StoreError(
                 f"{self.db_path}: results store schema version {version}, but this synbench reads "
@@ -225,12 +267,28 @@ class Store:
         db.execute("COMMIT")
 
     # ------------------------------------------------------------------------------------- runs
-    def start_run(self, suite: Mapping[str, Any], provenance: Mapping[str, Any], cells: list[Mapping]) -> int:
-        """Record a new run of a suite with its cells; return the run id. Existing cells are kept."""
+    def start_run(
+        self,
+        suite: Mapping[str, Any],
+        provenance: Mapping[str, Any],
+        cells: list[Mapping],
+        metric_table: Mapping[str, Any] | None = None,
+    ) -> int:
+        """Record a new run of a suite with its cells and metric table; return the run id.
+
+        Existing cells are kept. ``metric_table`` is :meth:`synbench.metric_table.MetricTable.as_dict`.
+        """
         with self.transaction() as db:
             cursor = db.execute(
-                "INSERT INTO runs (started, profile, suite_json, provenance_json) VALUES (?, ?, ?, ?)",
-                (time.time(), suite.get("profile"), json.dumps(suite), json.dumps(provenance)),
+                "INSERT INTO runs (started, profile, suite_json, provenance_json, metric_table_json) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (
+                    time.time(),
+                    suite.get("profile"),
+                    json.dumps(suite),
+                    json.dumps(provenance),
+                    None if metric_table is None else json.dumps(metric_table),
+                ),
             )
             run_id = int(cursor.lastrowid)
             for position, cell in enumerate(cells):
@@ -254,9 +312,15 @@ class Store:
         return run_id
 
     def latest_run(self) -> dict[str, Any]:
-        """The latest run: id, suite, provenance and its cell ids in suite order."""
+        """The latest run: id, suite, provenance, metric table and its cell ids in suite order.
+
+        A run recorded by a version-1 store gets :data:`LEGACY_METRIC_TABLE_V1`, the metrics that version
+        computed.
+        """
+        has_table = "metric_table_json" in {r[1] for r in self.connection.execute("PRAGMA table_info(runs)")}
+        table_column = "metric_table_json" if has_table else "NULL"
         row = self.connection.execute(
-            "SELECT id, suite_json, provenance_json FROM runs ORDER BY id DESC LIMIT 1"
+            f"SELECT id, suite_json, provenance_json, {table_column} FROM runs ORDER BY id DESC LIMIT 1"
         ).fetchone()
         if row is None:
             raise StoreError(f"{self.root}: the store holds no run yet")
@@ -266,13 +330,41 @@ class Store:
                 "SELECT cell_id FROM run_cells WHERE run_id = ? ORDER BY position", (row[0],)
             )
         ]
-        return {"id": row[0], "suite": json.loads(row[1]), "provenance": json.loads(row[2]), "cells": cells}
+        table = json.loads(row[3]) if row[3] is not None else legacy_metric_table_v1()
+        return {
+            "id": row[0],
+            "suite": json.loads(row[1]),
+            "provenance": json.loads(row[2]),
+            "metric_table": table,
+            "cells": cells,
+        }
 
     # ------------------------------------------------------------------------------------ cells
     def cell_status(self, cell_id: str) -> str | None:
         """``"pending"``, ``"running"``, ``"done"`` or ``"failed"`` (``None`` if unknown)."""
         row = self.connection.execute("SELECT status FROM cells WHERE id = ?", (cell_id,)).fetchone()
         return row[0] if row else None
+
+    def progress(self, cell_ids: list[str]) -> dict[str, CellProgress]:
+        """Status, stored checkpoints and latest checkpoint step of each of ``cell_ids``."""
+        found = {cid: CellProgress(None, 0, 0) for cid in cell_ids}
+        if not cell_ids:
+            return found
+        marks = ",".join("?" * len(cell_ids))
+        counts = {
+            cid: (count, step)
+            for cid, count, step in self.connection.execute(
+                f"SELECT cell_id, COUNT(*), MAX(step) FROM checkpoints WHERE cell_id IN ({marks}) "
+                "GROUP BY cell_id",
+                cell_ids,
+            )
+        }
+        for cid, status in self.connection.execute(
+            f"SELECT id, status FROM cells WHERE id IN ({marks})", cell_ids
+        ):
+            count, step = counts.get(cid, (0, 0))
+            found[cid] = CellProgress(status, count, step)
+        return found
 
     def cell_dir(self, cell_id: str) -> Path:
         """The directory of one cell's array files."""
@@ -381,8 +473,8 @@ class Store:
         """A cell's checkpoints in training order, each with its metrics and curves."""
         db = self.connection
         rows = db.execute(
-            "SELECT step, window_start, window_length, flagged, flag_reason, rollout_file, model_file "
-            "FROM checkpoints WHERE cell_id = ? ORDER BY step",
+            "SELECT step, window_start, window_length, flagged, flag_reason, rollout_file, model_file, "
+            "eval_seconds FROM checkpoints WHERE cell_id = ? ORDER BY step",
             (cell_id,),
         ).fetchall()
         metrics: dict[int, dict[str, float | None]] = {}
@@ -405,8 +497,26 @@ class Store:
                 "model_file": model,
                 "metrics": dict(sorted(metrics.get(step, {}).items())),
                 "curves": curves.get(step, {}),
+                "eval_seconds": seconds,
             }
-            for step, start, length, flagged, reason, rollout, model in rows
+            for step, start, length, flagged, reason, rollout, model, seconds in rows
+        ]
+
+    def checkpoint_records(self, cell_id: str) -> list[CheckpointRecord]:
+        """A cell's checkpoints in training order, as the records that were written."""
+        return [
+            CheckpointRecord(
+                step=c["step"],
+                window=None if c["window"] is None else (c["window"][0], c["window"][1]),
+                flagged=c["flagged"],
+                flag_reason=c["flag_reason"],
+                metrics=c["metrics"],
+                curves=c["curves"],
+                rollout_file=c["rollout_file"],
+                model_file=c["model_file"],
+                eval_seconds=c["eval_seconds"],
+            )
+            for c in self.checkpoints(cell_id)
         ]
 
     def run_metrics(self, cell_id: str) -> dict[str, float | None]:
@@ -418,3 +528,12 @@ class Store:
                 ).fetchall()
             )
         )
+
+
+def legacy_metric_table_v1() -> dict[str, Any]:
+    """The metric table of every run of a version-1 store (the metrics synbench 0.1.0 computed then)."""
+    return json.loads(LEGACY_METRIC_TABLE_V1.read_text(encoding="utf-8"))
+
+
+LEGACY_METRIC_TABLE_V1 = Path(__file__).with_name("metric_table_v1.json")
+"""A frozen record (never derived from today's registry): what a version-1 run's metrics were."""

@@ -1,7 +1,7 @@
 """Suite files: TOML → validated pydantic models, with errors as file → key path → message.
 
 The format is documented in docs/suites.md. Stage 1 (this module) checks the file's structure and
-types without any plugin; stage 2 (:func:`synbench.evaluator.resolve_suite`) resolves agent and
+types without any plugin; stage 2 (:func:`synbench.cells.expand_cells`) resolves agent and
 algorithm names and parameters against the loaded plugins.
 """
 
@@ -152,7 +152,10 @@ class Suite(_Strict):
     algorithms: dict[str, AlgorithmEntry] = Field(min_length=1)
     metrics: list[str] = Field(
         default_factory=list,
-        description="Per-checkpoint metrics to compute (registered names); empty = every registered metric.",
+        description=(
+            "Per-checkpoint metrics to compute besides the synergy metrics (sa, spatial_sa, window_length, "
+            "flagged), which are always computed; empty = every registered metric."
+        ),
     )
     training: Training
     evaluation: Evaluation = Field(default_factory=Evaluation)

@@ -1,4 +1,4 @@
-"""The evaluator and runner on the fake agent/algorithm: exact numbers, schedules, resume, store contents."""
+"""Cell runner and runner on the fake agent/algorithm: exact numbers, schedules, resume, store contents."""
 
 from __future__ import annotations
 
@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 from conftest import REPO
 
-from synbench.evaluator import analyse_synergy, run_level_metrics
 from synbench.leaderboard import build_report
+from synbench.metric_table import SeriesPoint, run_level_values
 from synbench.plugins import load_plugins
 from synbench.rollout import RolloutBatch
 from synbench.runner import execute, plan_run
 from synbench.store import Store
+from synbench.synergy_analysis import analyse_synergy
 
 FAKE_SUITE = REPO / "tests" / "suites" / "fake.toml"
 
@@ -37,7 +38,8 @@ def test_expansion_gives_stable_ids_per_agent_config_algorithm_and_seed(fake_plu
     ]
     assert [c.id for c in plan.cells] == [c.id for c in plan_run(FAKE_SUITE, out=tmp_path).cells]
     assert len({c.id for c in plan.cells}) == 6
-    assert plan.cells[0].checkpoints == (100, 200, 300)
+    assert plan.cells[0].schedule.checkpoints == (100, 200, 300)
+    assert plan.cells[0].schedule.total_steps == 300
 
 
 def test_a_run_stores_every_checkpoint_with_exact_synergy_and_energy(fake_plugins, tmp_path):
@@ -142,13 +144,14 @@ def test_near_static_checkpoints_are_flagged():
 
 def test_flagged_checkpoints_can_be_excluded_from_run_level_metrics():
     checkpoints = [
-        {"flagged": True, "metrics": {"sa": 7.79, "performance": 0.001}},
-        {"flagged": False, "metrics": {"sa": 2.66, "performance": 4.0}},
-        {"flagged": False, "metrics": {"sa": 3.21, "performance": 106.0}},
+        SeriesPoint(1, True, {"sa": 7.79, "performance": 0.001, "flagged": 1.0}),
+        SeriesPoint(2, False, {"sa": 2.66, "performance": 4.0, "flagged": 0.0}),
+        SeriesPoint(3, False, {"sa": 3.21, "performance": 106.0, "flagged": 0.0}),
     ]
-    kept = run_level_metrics(checkpoints, exclude_flagged=False)
+    table = load_plugins().metric_table()
+    kept = run_level_values(table, checkpoints, exclude_flagged=False)
     assert kept["dsa"] == pytest.approx(3.21 - 7.79) and kept["sea"] == pytest.approx(7.79 - 2.66)
-    excluded = run_level_metrics(checkpoints, exclude_flagged=True)
+    excluded = run_level_values(table, checkpoints, exclude_flagged=True)
     assert excluded["dsa"] == pytest.approx(3.21 - 2.66) and excluded["sea"] == pytest.approx(0.55)
     assert excluded["fsa"] == pytest.approx(3.21) and excluded["performance"] == 106.0
     assert excluded["flagged_checkpoints"] == 1.0
@@ -163,7 +166,8 @@ def test_a_suite_can_select_which_metrics_are_computed(fake_plugins, tmp_path):
     execute(plan_run(suite, out=tmp_path / "out"), plugins=fake_plugins)
     store = Store.open(tmp_path / "out")
     checkpoint = store.checkpoints(store.cells()[0]["id"])[0]
-    assert set(checkpoint["metrics"]) == {"sa", "spatial_sa", "window_length", "energy", "performance"}
+    synergy = {"sa", "spatial_sa", "window_length", "flagged"}
+    assert set(checkpoint["metrics"]) == synergy | {"energy", "performance"}
     store.close()
 
 
@@ -203,3 +207,22 @@ def test_an_executor_that_fails_makes_the_run_fail_instead_of_leaving_cells_pend
     plugins = create_plugin_manager(extra=(Plugin(),))
     with pytest.raises(RuntimeError, match="cluster unreachable"):
         execute(plan_run(FAKE_SUITE, out=tmp_path, plugins=plugins), executor="broken", plugins=plugins)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_plugin_set_given_to_execute_is_the_one_workers_use(tmp_path, monkeypatch, workers):
+    """A plugin registered by hand (no entry point) reaches in-process and spawned workers alike."""
+    import importlib
+
+    from conftest import FAKE_PLUGIN
+
+    from synbench.plugins import create_plugin_manager
+
+    (tmp_path / "by_hand_fakes.py").write_text(FAKE_PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("by_hand_fakes")
+    plugins = create_plugin_manager(load_entrypoints=False, extra=(module,))
+    assert "fake" in plugins.agents and "halfcheetah" not in plugins.agents
+    plan = plan_run(FAKE_SUITE, out=tmp_path / "out", seeds=1, plugins=plugins)
+    outcomes = execute(plan, workers=workers, plugins=plugins)
+    assert [o.status for o in outcomes] == ["done"] * 3, [o.error for o in outcomes]

@@ -58,5 +58,84 @@ def test_example_plugin_is_discovered_used_and_gone_after_uninstall(installed_ex
     assert own_tests.returncode == 0, own_tests.stdout + own_tests.stderr
 
 
+COMPARED_SUITE = """
+seeds = 3
+
+[suite]
+name = "random-vs-sac"
+
+[[agents]]
+name = "halfcheetah"
+label = "HC"
+
+[algorithms.random]
+
+[algorithms.sac]
+hyperparameters = { learning_starts = 50, batch_size = 32, net_arch = [16, 16] }
+
+[training]
+steps = 100
+checkpoints = 1
+
+[evaluation]
+rollouts = 3
+steps = 120
+window = { start = 10, distance = 0.5 }
+"""
+
+
+def test_a_third_party_metric_is_a_leaderboard_column_in_every_format(installed_example, tmp_path):
+    """Declared once by the plugin: column, unit, direction, mean ± sd, CI, p-value, CSV, in the store."""
+    import csv
+    import io
+
+    suite = tmp_path / "compared.toml"
+    suite.write_text(COMPARED_SUITE)
+    out = tmp_path / "out"
+    result = run_cli("run", str(suite), "--out", str(out), "--workers", "2", "--format", "json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    definition = next(m for m in report["metrics"] if m["name"] == "action_jerk")
+    assert (definition["label"], definition["unit"]) == ("action jerk", "ctrl²")
+    assert definition["direction"] == "lower"
+    assert definition["reduce"] == "mean_last:3" and definition["source"] == "action_jerk"
+    table = report["tables"][0]
+    assert "action_jerk" in table["columns"] and table["directions"]["action_jerk"] == "lower"
+    for row in table["rows"]:
+        summary = row["metrics"]["action_jerk"]
+        assert summary["n"] == 3 and summary["sd"] is not None and summary["ci"] is not None
+    comparison = next(c for c in table["comparisons"] if c["metric"] == "action_jerk")
+    assert (comparison["a"], comparison["b"]) == ("random", "sac") and comparison["p_value"] is not None
+    assert comparison["p_holm"] is not None and comparison["holm_group"] == "columns"
+
+    def rendered(fmt: str) -> str:
+        done = run_cli("report", str(out), "--format", fmt)
+        assert done.returncode == 0, done.stderr
+        return done.stdout
+
+    for fmt in ("rich", "md"):
+        text = rendered(fmt)
+        assert "action jerk [ctrl²] ↓" in text, fmt
+        header = next(line for line in text.splitlines() if "algorithm" in line and "action jerk" in line)
+        random_row = next(line for line in text.splitlines() if "random" in line and "±" in line)
+        cells = [c.strip() for c in random_row.replace("│", "|").strip("| ").split("|")]
+        titles = [c.strip() for c in header.replace("┃", "|").strip("| ").split("|")]
+        assert len(cells) == 2 + len(table["columns"]), (fmt, random_row)
+        column = next(i for i, title in enumerate(titles) if "action jerk" in title)
+        assert "±" in cells[column], (fmt, header, random_row)
+        assert "p: random vs sac" in text
+    rows = list(csv.DictReader(io.StringIO(rendered("csv"))))
+    assert len(rows) == 6 and all(float(r["action_jerk"]) > 0 for r in rows)
+
+    uninstall = pip("uninstall", "--yes", "--quiet", "synbench-random")
+    assert uninstall.returncode == 0, uninstall.stderr
+    try:  # the store recorded the run's metric table: the report needs no plugin
+        assert "random" not in listed_plugins()
+        assert "action jerk [ctrl²] ↓" in rendered("md")
+    finally:
+        reinstall = pip("install", "--no-build-isolation", "--no-deps", "--quiet", str(EXAMPLE))
+        assert reinstall.returncode == 0, reinstall.stderr
+
+
 def test_example_plugin_is_absent_unless_installed():
     assert "random" not in listed_plugins()

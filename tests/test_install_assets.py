@@ -1,4 +1,4 @@
-"""MuJoCo assets are found from a checkout (editable install) and from a regular, non-editable install."""
+"""Package data (MuJoCo assets, the v1 metric table) is found from a checkout and from a wheel install."""
 
 from __future__ import annotations
 
@@ -19,8 +19,10 @@ PROBE = textwrap.dedent("""
     for name in ("halfcheetah", "fullcheetah", "arm2d", "arm3d", "ant"):
         env = agents.get(name).make_env({})
         built[name] = int(env.unwrapped.model.nu)
+    from synbench.store import legacy_metric_table_v1
+    legacy = [m["name"] for m in legacy_metric_table_v1()["run"]]  # package data of the core
     print(json.dumps({"package": synbench_mujoco.__file__, "asset": str(asset_path("arm3d.xml")),
-                      "assets": list(available_assets()), "nu": built}))
+                      "assets": list(available_assets()), "nu": built, "legacy": legacy}))
 """)
 
 
@@ -41,6 +43,7 @@ def test_assets_from_the_checkout(tmp_path):
     found = probe(tmp_path)
     assert found["asset"].startswith(str(REPO / "plugins" / "synbench_mujoco" / "assets"))
     assert found["nu"] == {"halfcheetah": 6, "fullcheetah": 12, "arm2d": 2, "arm3d": 7, "ant": 8}
+    assert found["legacy"][-1] == "flagged_checkpoints"
 
 
 def test_assets_from_a_regular_wheel_install(tmp_path):
@@ -78,3 +81,4 @@ def test_assets_from_a_regular_wheel_install(tmp_path):
         found["assets"]
     )
     assert found["nu"] == {"halfcheetah": 6, "fullcheetah": 12, "arm2d": 2, "arm3d": 7, "ant": 8}
+    assert "fsa" in found["legacy"]  # the version-1 metric table ships in the wheel

@@ -255,7 +255,7 @@ def test_checkpoints_off_iteration_boundaries_are_refused_naming_the_nearest(che
     assert "e.g. num_envs = 10 and num_steps_per_env = 50 (500 env steps)" in decimal
     assert algorithm.schedule_problem((500, 1000, 1500), {"num_envs": 10, "num_steps_per_env": 50}) is None
     assert fitting_iteration((7919,), 8, 64) is None  # a prime: no rollout of >= 8 steps fits
-    with pytest.raises(ValueError, match="ending at total_steps"):
+    with pytest.raises(ValueError, match="ending at total_steps"):  # TrainContext itself refuses it
         context = TrainContext(
             make_env=lambda: gym.make("CartPole-v1"), agent=agent_info("x"), total_steps=96,
             checkpoints=(32, 64), seed=0, hyperparameters=TINY, workdir=tmp_path, num_threads=1,

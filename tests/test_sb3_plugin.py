@@ -229,6 +229,7 @@ def test_discrete_action_space_is_incompatible(tmp_path: Path) -> None:
 
 
 def test_checkpoints_must_end_at_total_steps(tmp_path: Path) -> None:
+    """synbench.TrainContext refuses a broken schedule when it is built, before the algorithm runs."""
     with pytest.raises(ValueError, match="ending at total_steps"):
         train(SACAlgorithm(), lambda step, policy: None, tmp_path, checkpoints=(200, 400))
     with pytest.raises(ValueError, match="strictly ascending"):

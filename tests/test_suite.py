@@ -99,15 +99,18 @@ def test_schedule_conflicts_and_seeds():
 
 
 def test_a_profile_schedule_replaces_the_suites_schedule_of_the_other_kind():
-    raw = {**MINIMAL, "training": {"steps": 3000, "checkpoints": 30},
-           "profiles": {"smoke": {"training": {"steps": 600, "checkpoint_every": 200}}}}
+    raw = {
+        **MINIMAL,
+        "training": {"steps": 3000, "checkpoints": 30},
+        "profiles": {"smoke": {"training": {"steps": 600, "checkpoint_every": 200}}},
+    }
     assert parse_suite(raw, "s", "smoke").training.schedule() == (200, 400, 600)
     assert len(parse_suite(raw, "s").training.schedule()) == 30
 
 
 @pytest.mark.parametrize("path", sorted((REPO / "suites").glob("*.toml")), ids=lambda p: p.name)
 def test_every_standard_suite_validates_under_every_profile(path):
-    from synbench.evaluator import expand_cells
+    from synbench.cells import expand_cells
     from synbench.plugins import load_plugins
 
     base = load_suite(path)

@@ -1,9 +1,9 @@
 """The base of every ``synbench_mujoco`` agent: parameters, validation and the Gymnasium id, in one place.
 
-An agent (see :class:`synbench.api.Agent`) is a light object: describing it (:meth:`MujocoAgent.info`)
+An agent (see :class:`synbench.Agent`) is a light object: describing it (:meth:`MujocoAgent.info`)
 builds no model. Its envs are made through its Gymnasium id, so ``agent.make_env(params)`` and
 ``gymnasium.make(agent.gymnasium_id, **params)`` give the same env (with Gymnasium's ``TimeLimit``), and
-both validate ``params`` with :func:`synbench.api.resolve_parameters`.
+both validate ``params`` with :func:`synbench.resolve_parameters` (types, ranges and choices).
 
 Only the standard library and synbench's public API are imported here; gymnasium is imported when an env
 is made.
@@ -15,7 +15,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from synbench.api import AgentInfo, ParameterSpec, resolve_parameters
+from synbench import AgentInfo, ParameterSpec, resolve_parameters
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
@@ -31,7 +31,8 @@ class MujocoAgent(ABC):
         description: one line for ``synbench agents``.
         gymnasium_id: the id registered by ``synbench_mujoco`` for this agent's env.
         max_episode_steps: the ``TimeLimit`` of that id (env steps).
-        parameter_specs: the parameters a suite (or ``gymnasium.make``) may set.
+        parameter_specs: the parameters a suite (or ``gymnasium.make``) may set, each with its kind
+            (built with :func:`synbench.parameter`, so a wrong type is refused by name).
     """
 
     name: str

@@ -48,8 +48,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from synbench.api import AgentInfo, ParameterSpec, WindowSpec
-from synbench.errors import InvalidParameterError
+from synbench import AgentInfo, InvalidParameterError, WindowSpec, parameter
 from synbench_mujoco.agent import MujocoAgent
 from synbench_mujoco.env import MujocoRobotEnv
 from synbench_mujoco.model import load_spec
@@ -441,18 +440,24 @@ class AntAgent(MujocoAgent):
     gymnasium_id = GYMNASIUM_ID
     max_episode_steps = MAX_EPISODE_STEPS
     parameter_specs = (
-        ParameterSpec(
-            name="task", default="run", description="run forward, or squat to a target height", choices=TASKS
+        parameter(
+            name="task",
+            default="run",
+            kind="str",
+            description="run forward, or squat to a target height",
+            choices=TASKS,
         ),
-        ParameterSpec(
+        parameter(
             name="limbs",
             default="regular",
+            kind="str",
             description="regular (hips about z) or redundant (hips about the ankles' axes; squat only)",
             choices=LIMBS,
         ),
-        ParameterSpec(
+        parameter(
             name="contact_forces",
             default="mujoco",
+            kind="str",
             description="contact terms of the reward from MuJoCo's cfrc_ext, or zero as under the thesis's "
             "MuJoCo 2.0",
             choices=("mujoco", "zero"),

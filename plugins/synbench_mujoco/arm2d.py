@@ -59,7 +59,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from synbench.api import AgentInfo, ParameterSpec, WindowSpec
+from synbench import AgentInfo, WindowSpec, parameter
 from synbench_mujoco.agent import MujocoAgent
 from synbench_mujoco.env import MujocoRobotEnv
 from synbench_mujoco.model import load_spec
@@ -318,9 +318,10 @@ class Arm2DAgent(MujocoAgent):
     gymnasium_id = GYMNASIUM_ID
     max_episode_steps = MAX_EPISODE_STEPS
     parameter_specs = (
-        ParameterSpec(
+        parameter(
             name="dof",
             default=2,
+            kind="int",
             description="number of joints (equidistant; the same total length and mass)",
             choices=DOF_CHOICES,
         ),

@@ -77,8 +77,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from synbench.api import AgentInfo, ParameterSpec, WindowSpec
-from synbench.errors import InvalidParameterError
+from synbench import AgentInfo, InvalidParameterError, WindowSpec, parameter
 from synbench_mujoco.agent import MujocoAgent
 from synbench_mujoco.arm2d import TrackingArmEnv
 from synbench_mujoco.model import load_spec
@@ -288,34 +287,39 @@ class Arm3DAgent(MujocoAgent):
     gymnasium_id = GYMNASIUM_ID
     max_episode_steps = MAX_EPISODE_STEPS
     parameter_specs = (
-        ParameterSpec(
+        parameter(
             name="dof",
             default=7,
+            kind="int",
             description="number of joints (the reference's subsets)",
             choices=(3, 4, 5, 6, 7),
         ),
-        ParameterSpec(
+        parameter(
             name="task",
             default="circle",
+            kind="str",
             description="circle (thesis: r 0.18 m, 0.5 Hz), ellipse (reference code) or line (dof 3 only)",
             choices=TASKS,
         ),
-        ParameterSpec(
+        parameter(
             name="torque_scale",
             default=1.0,
+            kind="number",
             description="gear factor: gears 100 × torque_scale N·m per unit ctrl",
             choices=TORQUE_SCALES,
         ),
-        ParameterSpec(
+        parameter(
             name="mass_scale",
             default=1.0,
+            kind="number",
             description="factor on the upper-arm, forearm and palm masses (1.978, 1.183, 0.445 kg)",
             minimum=0.0,
             exclusive_minimum=True,
         ),
-        ParameterSpec(
+        parameter(
             name="reach",
             default=1.0,
+            kind="number",
             description="circle/ellipse centre at reach × 0.05 m along +x from (0.25, 0.01, 0.40)",
             choices=REACHES,
         ),

@@ -15,7 +15,7 @@ reset draws the same random numbers in the same order as Gymnasium's v5 envs, so
 same XML gives Gymnasium's trajectories bit for bit (tests/test_mujoco_agent.py checks this against
 HalfCheetah-v5).
 
-Signals (``info[synbench.api.SIGNALS_KEY]`` after every step) are reported in **joint space** for the
+Signals (``info[synbench.SIGNALS_KEY]`` after every step) are reported in **joint space** for the
 joint-transmission actuators that every thesis robot uses: ``actuator_force`` is the torque (N·m; N for a
 slide joint) that actuator applies to its joint, i.e. ``gear · data.actuator_force``, and
 ``actuator_velocity`` is the joint velocity (rad/s; m/s), i.e. ``data.actuator_velocity / gear``. MuJoCo's
@@ -33,7 +33,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from synbench.api import SIGNALS_KEY
+from synbench import SIGNALS_KEY
 
 __all__ = ["MujocoRobotEnv"]
 
@@ -221,7 +221,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray], ABC):
 
         Returns:
             The first observation and an info dict with the actuated joint angles at reset under
-            :data:`synbench.api.SIGNALS_KEY` (``{"qpos": (J,)}``, rad) and, for robots with a forward
+            :data:`synbench.SIGNALS_KEY` (``{"qpos": (J,)}``, rad) and, for robots with a forward
             joint, ``"x_position"`` (m).
         """
         super().reset(seed=seed)
@@ -243,7 +243,7 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray], ABC):
         Returns:
             ``(observation, reward, terminated, False, info)``; ``info`` holds the reward terms, the
             forward ``x_position`` (m) and ``x_velocity`` (m/s, finite difference over the step) and, under
-            :data:`synbench.api.SIGNALS_KEY`, the signals of the step as float64 copies: ``ctrl`` (J,),
+            :data:`synbench.SIGNALS_KEY`, the signals of the step as float64 copies: ``ctrl`` (J,),
             ``actuator_force`` (J,) N·m, ``actuator_velocity`` (J,) rad/s, ``work`` () J, ``qpos`` (J,) rad,
             ``forward_velocity`` () m/s, plus any from :meth:`_extra_signals`.
 

@@ -59,7 +59,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from synbench.api import AgentInfo, ParameterSpec, WindowSpec
+from synbench import AgentInfo, WindowSpec, parameter
 from synbench_mujoco.agent import MujocoAgent
 from synbench_mujoco.env import MujocoRobotEnv
 from synbench_mujoco.model import asset_path, freeze_inertials
@@ -294,36 +294,41 @@ class FullCheetahAgent(MujocoAgent):
     gymnasium_id = GYMNASIUM_ID
     max_episode_steps = MAX_EPISODE_STEPS
     parameter_specs = (
-        ParameterSpec(
+        parameter(
             name="body",
             default="default",
+            kind="str",
             description=(
                 "'default' (14 kg, gears 120/90/60/120/60/30) or 'heavy' (EMBC: 52.04 kg, "
                 "gears 85/40/20/70/40/20)"
             ),
             choices=BODIES,
         ),
-        ParameterSpec(
+        parameter(
             name="gait",
             default="free",
+            kind="str",
             description="'free', 'gallop' (right legs = left legs) or 'trot' (right legs = −left legs)",
             choices=GAITS,
         ),
-        ParameterSpec(
+        parameter(
             name="target_speed",
             default=0.0,
+            kind="number",
             description="0: reward v_x; v* > 0 (m/s): reward −|v_x − v*|",
             minimum=0.0,
         ),
-        ParameterSpec(
+        parameter(
             name="spring",
             default="default",
+            kind="str",
             description="joint damping preset (min = most damping … max = least damping)",
             choices=SPRINGS,
         ),
-        ParameterSpec(
+        parameter(
             name="stiffness_scale",
             default=1.0,
+            kind="number",
             description="factor on every joint stiffness",
             minimum=0.0,
             exclusive_minimum=True,

@@ -62,7 +62,7 @@ import mujoco
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from synbench.api import AgentInfo, ParameterSpec, WindowSpec
+from synbench import AgentInfo, WindowSpec, parameter
 from synbench_mujoco.agent import MujocoAgent
 from synbench_mujoco.env import MujocoRobotEnv
 from synbench_mujoco.model import asset_path, freeze_inertials, load_spec, scale_mass
@@ -344,22 +344,25 @@ class HalfCheetahAgent(MujocoAgent):
     gymnasium_id = GYMNASIUM_ID
     max_episode_steps = MAX_EPISODE_STEPS
     parameter_specs = (
-        ParameterSpec(
+        parameter(
             name="mass_scale",
             default=1.0,
+            kind="number",
             description="factor on every body's mass and inertia (2.0 = Heavy HalfCheetah, 28 kg)",
             minimum=0.0,
             exclusive_minimum=True,
         ),
-        ParameterSpec(
+        parameter(
             name="dof",
             default=6,
+            kind="int",
             description="number of motors; the other joints are made rigid as in the reference models",
             choices=DOF_CHOICES,
         ),
-        ParameterSpec(
+        parameter(
             name="task",
             default="run",
+            kind="str",
             description="'run' (reward v_x − 0.1·Σa²) or 'squat' (torso height 0.25 ↔ 0.70 m every 75 steps)",
             choices=TASKS,
         ),

@@ -29,17 +29,19 @@ from typing import Any
 
 import numpy as np
 
-from synbench import AgentInfo, ParameterSpec, TrainContext, resolve_parameters
-from synbench.errors import SynbenchError
+from synbench import AgentInfo, AlgorithmBase, SynbenchError, TrainContext, hyperparameter
 
 # ==================================================================================================
 # Hyperparameters (what is safe to change from a suite)
 # ==================================================================================================
+_GAIN = {"minimum": 0.0}
+
 HYPERPARAMETERS = (
-    ParameterSpec("k", 3000.0, "task-space stiffness of the endpoint spring (N/m)", minimum=0.0),
-    ParameterSpec("A", 2.0, "joint-space stiffness of the local PD, every joint (N·m/rad)", minimum=0.0),
-    ParameterSpec("B", 3.0, "joint-space damping of the local PD, every joint (N·m·s/rad)", minimum=0.0),
+    hyperparameter("k", 3000.0, "number", "task-space stiffness of the endpoint spring (N/m)", **_GAIN),
+    hyperparameter("A", 2.0, "number", "joint stiffness of the local PD, every joint (N·m/rad)", **_GAIN),
+    hyperparameter("B", 3.0, "number", "joint damping of the local PD, every joint (N·m·s/rad)", **_GAIN),
 )
+"""``k``, ``A`` and ``B``: numbers >= 0 (a gain of 0 switches its term off)."""
 
 _REQUIRED_ENV_ATTRIBUTES = (
     "model",
@@ -131,20 +133,17 @@ class PDPolicy:
 # ==================================================================================================
 # The algorithm plugin
 # ==================================================================================================
-class JacobianTransposePD:
-    """Algorithm ``pd``: the Jacobian-transpose PD controller; no training, one checkpoint at step 0."""
+class JacobianTransposePD(AlgorithmBase):
+    """Algorithm ``pd``: the Jacobian-transpose PD controller; no training, one checkpoint at step 0.
+
+    Hyperparameters ``k``, ``A`` and ``B`` (numbers >= 0; unknown keys, wrong types and negative gains are
+    refused) are handled by :class:`synbench.AlgorithmBase`.
+    """
 
     name = "pd"
     description = "Jacobian-transpose PD controller (thesis eq. 2.3.5); arms with a tracked site only"
     needs_training = False
-
-    def default_hyperparameters(self) -> dict[str, Any]:
-        """``k``, ``A`` and ``B`` with their defaults."""
-        return {spec.name: spec.default for spec in HYPERPARAMETERS}
-
-    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
-        """Defaults merged with ``given``; unknown keys and negative gains are refused."""
-        return resolve_parameters(HYPERPARAMETERS, given, f"algorithm '{self.name}'")
+    hyperparameter_specs = HYPERPARAMETERS
 
     def incompatibility(self, agent: AgentInfo, env: Any) -> str | None:
         """Needs an agent with a tracked site and target (the arms); refuses the others."""

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from synbench import hookimpl
-from synbench.hookspecs import Register
+from synbench import Register, hookimpl
 
 
 @hookimpl

@@ -24,7 +24,8 @@ def _flag_note(report: Mapping[str, Any], label: str) -> str | None:
         return None
     excluded = (report["suite"].get("evaluation") or {}).get("exclude_flagged")
     how = "excluded from" if excluded else "included in"
-    return f"{flagged} of {total} checkpoints flagged near-static ({how} FSA/DSA/SEA)."
+    areas = "/".join(m["label"] for m in report["metrics"] if m.get("respects_flags")) or "the synergy areas"
+    return f"{flagged} of {total} checkpoints flagged near-static ({how} {areas})."
 
 
 def _windows_note(report: Mapping[str, Any], label: str) -> str | None:
@@ -151,7 +152,7 @@ class CsvReporter:
         """Write the header and one row per cell of the report's run."""
         import csv
 
-        metrics = sorted({name for cell in report["cells"] for name in cell["run_metrics"]})
+        metrics = [m["name"] for m in report["metrics"]]  # the run's metric table, in column order
         writer = csv.writer(stream, lineterminator="\n")
         writer.writerow(
             ["cell", "agent", "agent_label", "agent_params", "algorithm", "seed", "status", *metrics]

@@ -6,19 +6,6 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-LABELS = {
-    "performance": "performance",
-    "performance_energy": "perf./energy",
-    "energy": "energy [J]",
-    "fsa": "FSA",
-    "dsa": "DSA",
-    "sea": "SEA",
-    "ee_index": "E-E index",
-    "energy_ref": "energy (ref.)",
-    "joint_correlation": "joint r",
-    "gait_phase": "gait phase",
-}
-
 
 def fmt(value: float | None, digits: int = 3) -> str:
     """A number with ``digits`` significant digits, or ``n/a``."""
@@ -39,15 +26,11 @@ def mean_sd(summary: Mapping[str, Any]) -> str:
 
 
 def column_title(table: Mapping[str, Any], column: str, units: Mapping[str, str]) -> str:
-    """Column heading with an arrow for the better direction."""
+    """Column heading: the metric's label for the table's task, its unit and an arrow for the better way."""
     arrow = {"higher": "↑", "lower": "↓"}.get(table["directions"].get(column), "")
-    label = LABELS.get(column, column)
-    if column == "performance":
-        unit = units.get(column, "")
-        label = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}.get(
-            table.get("performance_kind"), "performance"
-        ) + (f" [{unit}]" if unit else "")
-    return f"{label} {arrow}".rstrip()
+    label = table.get("labels", {}).get(column, column)
+    unit = units.get(column, "")
+    return f"{label}{f' [{unit}]' if unit else ''} {arrow}".rstrip()
 
 
 def best_rows(table: Mapping[str, Any], column: str) -> set[int]:

@@ -14,8 +14,7 @@ Modules:
 
 from __future__ import annotations
 
-from synbench import hookimpl
-from synbench.hookspecs import Register
+from synbench import Register, hookimpl
 from synbench_rsl_rl.algorithm import PPOAlgorithm
 
 __all__ = ["PPOAlgorithm", "register_algorithms"]

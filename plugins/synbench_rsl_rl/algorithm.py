@@ -1,4 +1,4 @@
-"""PPO from rsl-rl-lib as a synbench algorithm (:class:`synbench.api.Algorithm`).
+"""PPO from rsl-rl-lib as a synbench algorithm (:class:`synbench.Algorithm`).
 
 Importing this module imports neither torch, tensordict nor rsl_rl; ``train`` does.
 
@@ -17,7 +17,7 @@ Training, in env steps (summed over the ``num_envs`` envs):
 Checkpoint alignment. PPO changes its policy only at iteration boundaries, and rsl-rl's rollout storage
 has a fixed length, so a checkpoint can be both exact and truthful only on a boundary. ``train`` therefore
 **requires** every step of ``context.checkpoints`` (and so ``total_steps``, the last one) to be a multiple
-of ``num_steps_per_env × num_envs``; otherwise it raises :class:`~synbench.errors.InvalidParameterError`
+of ``num_steps_per_env × num_envs``; otherwise it raises :class:`synbench.InvalidParameterError`
 before building anything, naming the nearest valid steps and how to fix the suite (including a
 ``num_envs`` × ``num_steps_per_env`` near the given one that divides every checkpoint, e.g. 10 × 50 = 500
 for a schedule in thousands of steps). It then runs ``runner.learn(k)`` for the ``k`` iterations up to
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import itertools
 import math
 import os
 import random
@@ -42,13 +41,18 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from synbench.api import AgentInfo, ParameterSpec, TrainContext, continuous_action_problem
-from synbench.errors import InvalidParameterError, SynbenchError
+from synbench import (
+    AgentInfo,
+    AlgorithmBase,
+    InvalidParameterError,
+    SynbenchError,
+    TrainContext,
+    continuous_action_problem,
+)
 from synbench_rsl_rl.hyperparameters import (
     PPO_HYPERPARAMETERS,
-    defaults,
+    check_mini_batches,
     iteration_steps,
-    resolve,
     runner_config,
 )
 
@@ -56,26 +60,18 @@ if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
 
 
-class PPOAlgorithm:
+class PPOAlgorithm(AlgorithmBase):
     """Proximal Policy Optimization (rsl-rl-lib 5.5 ``OnPolicyRunner``) over N lockstep CPU envs.
 
     Actor and critic are separate ELU MLPs with observation normalisation; the actor is a Gaussian with a
     learned state-independent std; the rollout policy handed out at checkpoints is its deterministic mean.
-    Defaults and their sources: :mod:`synbench_rsl_rl.hyperparameters`.
+    Defaults and their sources: :mod:`synbench_rsl_rl.hyperparameters`; their handling comes from
+    :class:`synbench.AlgorithmBase`.
     """
 
     name: ClassVar[str] = "ppo"
     description: ClassVar[str] = "Proximal Policy Optimization (rsl-rl-lib OnPolicyRunner), N lockstep envs"
-    needs_training: ClassVar[bool] = True
-    _owner: ClassVar[str] = "algorithm 'ppo'"
-
-    def default_hyperparameters(self) -> dict[str, Any]:
-        """Hyperparameters a suite may override, with their defaults (a fresh dict on every call)."""
-        return defaults()
-
-    def parameters(self) -> tuple[ParameterSpec, ...]:
-        """The hyperparameters as :class:`~synbench.api.ParameterSpec` (name, default, description)."""
-        return tuple(item.spec for item in PPO_HYPERPARAMETERS)
+    hyperparameter_specs = PPO_HYPERPARAMETERS
 
     def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
         """Merge ``given`` over the defaults and validate them.
@@ -84,7 +80,9 @@ class PPOAlgorithm:
             InvalidParameterError: for an unknown key (naming the valid keys, with a "did you mean"
                 hint), a wrong type, a value out of range, or more mini-batches than transitions.
         """
-        return resolve(given, self._owner)
+        resolved = super().resolve_hyperparameters(given)
+        check_mini_batches(resolved, self.owner)
+        return resolved
 
     def iteration_steps(self, hyperparameters: Mapping[str, Any]) -> int:
         """Env steps per PPO iteration, ``num_steps_per_env × num_envs``, of (partial) ``hyperparameters``."""
@@ -113,7 +111,7 @@ class PPOAlgorithm:
             else ""
         )
         return (
-            f"{self._owner}: checkpoints must fall on PPO iteration boundaries, i.e. be multiples of "
+            f"{self.owner}: checkpoints must fall on PPO iteration boundaries, i.e. be multiples of "
             f"num_envs × num_steps_per_env = {hp['num_envs']} × {hp['num_steps_per_env']} = {size} env "
             f"steps; not multiples: {', '.join(map(str, bad[:3]))}{more} (nearest valid: {nearest}). Set "
             f"training.steps and training.checkpoint_every to multiples of {size}, or set num_envs and "
@@ -148,11 +146,12 @@ class PPOAlgorithm:
             InvalidParameterError: for invalid hyperparameters, or a checkpoint that is not a multiple of
                 ``num_steps_per_env × num_envs`` (see :meth:`schedule_problem`).
             SynbenchError: if the env is incompatible (see :meth:`incompatibility`).
-            ValueError: if ``context.checkpoints`` is not strictly ascending in [0, total_steps] and ending
-                at ``total_steps``.
+
+        The schedule itself (strictly ascending ints in [0, total_steps], ending at ``total_steps``) is
+        guaranteed by :class:`synbench.TrainContext`, which refuses any other with ``ValueError``.
         """
         hyperparameters = self.resolve_hyperparameters(context.hyperparameters)
-        checkpoints = _check_schedule(context.checkpoints, context.total_steps)
+        checkpoints = context.checkpoints
         problem = self.schedule_problem(checkpoints, hyperparameters)
         if problem is not None:
             raise InvalidParameterError(problem)
@@ -244,15 +243,3 @@ def fitting_iteration(
             if best is None or distance < best[0]:
                 best = (distance, envs, steps)
     return None if best is None else (best[1], best[2])
-
-
-def _check_schedule(checkpoints: Sequence[int], total_steps: int) -> tuple[int, ...]:
-    """Return the checkpoints as a tuple if strictly ascending in [0, total_steps] and ending at it."""
-    steps = tuple(int(step) for step in checkpoints)
-    ascending = all(a < b for a, b in itertools.pairwise(steps))
-    if not steps or not ascending or steps[0] < 0 or steps[-1] != total_steps:
-        raise ValueError(
-            f"checkpoints must be strictly ascending env steps in [0, {total_steps}] ending at total_steps "
-            f"{total_steps}; got {list(checkpoints)}"
-        )
-    return steps

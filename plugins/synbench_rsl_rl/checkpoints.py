@@ -13,12 +13,12 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
-from synbench.randomness import preserved_random_state
+from synbench import env_rng_owners, preserved_random_state
 from synbench_rsl_rl.vec_env import GymnasiumVecEnv
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -26,7 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 
 class RslRlPolicy:
-    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.api.Policy`).
+    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.Policy`).
 
     ``act`` returns the Gaussian policy's **mean**: what ``runner.get_inference_policy()`` returns, i.e.
     ``actor(obs, stochastic_output=False)``, clipped to the action ``Box``. It runs rsl-rl's own export of
@@ -109,26 +109,15 @@ class RslRlPolicy:
 # --------------------------------------------------------------------------------------------------
 # RNG isolation
 # --------------------------------------------------------------------------------------------------
-def _generators(vec_env: GymnasiumVecEnv) -> list[Any]:
-    """Objects whose ``_np_random`` Generator training may draw from: each training env and its spaces."""
-    owners: list[Any] = []
-    for env in vec_env.envs:
-        owners += [env, env.unwrapped, env.action_space, env.observation_space]
-    unique: dict[int, Any] = {}
-    for owner in owners:
-        unique.setdefault(id(owner), owner)
-    return list(unique.values())
-
-
 @contextlib.contextmanager
 def isolated_rng(runner: OnPolicyRunner, vec_env: GymnasiumVecEnv) -> Iterator[None]:
     """Run a block without disturbing any random stream that training draws from.
 
     rsl-rl draws its action noise and mini-batch permutations from torch's global RNG; the envs draw their
-    reset noise from their own ``np_random``. Saved and restored (:func:`synbench.randomness.
-    preserved_random_state`): torch's CPU RNG (and the CUDA RNGs if CUDA is initialised), numpy's global
-    RNG, Python's ``random``, the ``np_random`` Generators of each training env (and its spaces); and the
-    train/eval mode of the runner's actor and critic and torch's grad mode.
+    reset noise from their own ``np_random``. Saved and restored (:func:`synbench.preserved_random_state`):
+    torch's CPU RNG (and the CUDA RNGs if CUDA is initialised), numpy's global RNG, Python's ``random``, the
+    ``np_random`` Generators of each training env (and its spaces, :func:`synbench.env_rng_owners`); and
+    the train/eval mode of the runner's actor and critic and torch's grad mode.
     """
     streams = [(torch.get_rng_state, torch.set_rng_state)]
     if torch.cuda.is_initialized():
@@ -137,7 +126,7 @@ def isolated_rng(runner: OnPolicyRunner, vec_env: GymnasiumVecEnv) -> Iterator[N
     modes = [module.training for module in modules]
     grad_enabled = torch.is_grad_enabled()
     try:
-        with preserved_random_state(_generators(vec_env), streams):
+        with preserved_random_state(env_rng_owners(vec_env.envs), streams):
             yield
     finally:
         for module, mode in zip(modules, modes, strict=True):

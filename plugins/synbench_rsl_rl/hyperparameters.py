@@ -29,10 +29,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from synbench.errors import InvalidParameterError
-from synbench.hyperparameters import Hyperparameter, hyperparameter
-from synbench.hyperparameters import defaults as _defaults
-from synbench.hyperparameters import resolve as _resolve
+from synbench import InvalidParameterError, ParameterSpec, hyperparameter
 
 MAX_NUM_ENVS = 1000
 """Env ``i`` of a cell with seed ``s`` is reset with seed ``s * 1000 + i``; at most 1000 envs keep the seeds
@@ -51,7 +48,7 @@ _BOOLS = (True, False)
 _SCHEDULES = ("adaptive", "fixed")
 
 
-def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> Hyperparameter:
+def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> ParameterSpec:
     return hyperparameter(name, default, kind, description, **limits)
 
 
@@ -60,7 +57,7 @@ def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> H
 # --------------------------------------------------------------------------------------------------
 _MINI_BATCHES = "mini-batches per pass; each holds num_envs × num_steps_per_env / this transitions"
 
-PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+PPO_HYPERPARAMETERS: tuple[ParameterSpec, ...] = (
     _h("num_envs", 8, "int", "envs stepped in lockstep", minimum=1, maximum=MAX_NUM_ENVS),
     _h("num_steps_per_env", 64, "int", "env steps per env per iteration (rollout length)", minimum=1),
     _h("learning_rate", 1e-3, "number", "initial Adam step size (adapted if adaptive)", **_POSITIVE),
@@ -86,36 +83,22 @@ PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 """The PPO hyperparameters a suite may set (``[algorithms.ppo.hyperparameters]``)."""
 
 
-def defaults(table: tuple[Hyperparameter, ...] = PPO_HYPERPARAMETERS) -> dict[str, Any]:
-    """Return a fresh ``{name: default}`` dict (lists copied, so callers may mutate it)."""
-    return _defaults(table)
-
-
-def resolve(
-    given: Mapping[str, Any], owner: str, table: tuple[Hyperparameter, ...] = PPO_HYPERPARAMETERS
-) -> dict[str, Any]:
-    """Merge ``given`` over the defaults of ``table`` and validate every value.
+def check_mini_batches(resolved: Mapping[str, Any], owner: str) -> None:
+    """Refuse more mini-batches than one iteration has transitions (the one check across keys).
 
     Args:
-        given: values from a suite (may be partial or already merged with the defaults).
+        resolved: hyperparameters, each already valid on its own.
         owner: who is configured, for messages, e.g. ``"algorithm 'ppo'"``.
-        table: the hyperparameters.
-
-    Returns:
-        A new dict with one (type-normalised) entry per hyperparameter.
 
     Raises:
-        InvalidParameterError: for an unknown key (with a "did you mean" hint and the valid keys), a
-            value of the wrong type or out of range, or more mini-batches than transitions per iteration.
+        InvalidParameterError: if ``num_mini_batches > num_envs × num_steps_per_env``.
     """
-    resolved = _resolve(table, given, owner)
     batch = resolved["num_envs"] * resolved["num_steps_per_env"]
     if resolved["num_mini_batches"] > batch:
         raise InvalidParameterError(
             f"{owner}: hyperparameter 'num_mini_batches' is {resolved['num_mini_batches']}, but one "
             f"iteration has only num_envs × num_steps_per_env = {batch} transitions; use at most {batch}."
         )
-    return resolved
 
 
 def iteration_steps(hyperparameters: Mapping[str, Any]) -> int:

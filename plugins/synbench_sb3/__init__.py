@@ -8,8 +8,7 @@ this package imports neither torch nor Stable-Baselines3 (they are imported when
 
 from __future__ import annotations
 
-from synbench import hookimpl
-from synbench.hookspecs import Register
+from synbench import Register, hookimpl
 from synbench_sb3.algorithms import PPOAlgorithm, SACAlgorithm, TD3Algorithm
 
 __all__ = ["PPOAlgorithm", "SACAlgorithm", "TD3Algorithm", "register_algorithms"]

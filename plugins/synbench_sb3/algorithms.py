@@ -1,4 +1,4 @@
-"""SAC and TD3 from Stable-Baselines3, as synbench algorithms (:class:`synbench.api.Algorithm`).
+"""SAC and TD3 from Stable-Baselines3, as synbench algorithms (:class:`synbench.Algorithm`).
 
 Importing this module imports neither torch nor Stable-Baselines3; ``train`` does.
 
@@ -16,54 +16,27 @@ Training, in env steps (one env, ``n_envs == 1``):
 
 from __future__ import annotations
 
-import itertools
-from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from abc import abstractmethod
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from synbench.api import AgentInfo, ParameterSpec, TrainContext, continuous_action_problem
-from synbench.errors import SynbenchError
-from synbench_sb3.hyperparameters import (
-    PPO_HYPERPARAMETERS,
-    SAC_HYPERPARAMETERS,
-    TD3_HYPERPARAMETERS,
-    Hyperparameter,
-    defaults,
-    resolve,
-)
+from synbench import AgentInfo, AlgorithmBase, SynbenchError, TrainContext, continuous_action_problem
+from synbench_sb3.hyperparameters import PPO_HYPERPARAMETERS, SAC_HYPERPARAMETERS, TD3_HYPERPARAMETERS
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 
-class _SB3Algorithm(ABC):
-    """What the SB3 algorithms share: hyperparameter handling, compatibility and the training loop."""
+class _SB3Algorithm(AlgorithmBase):
+    """What the SB3 algorithms share: compatibility and the training loop.
 
-    name: ClassVar[str]
-    description: ClassVar[str]
-    needs_training: ClassVar[bool] = True
-    _table: ClassVar[tuple[Hyperparameter, ...]]
+    Hyperparameter defaults, listing and validation come from :class:`synbench.AlgorithmBase` and the
+    subclass's ``hyperparameter_specs`` table (:mod:`synbench_sb3.hyperparameters`).
+    """
+
     _emitter: ClassVar[str] = "CheckpointEmitter"
-
-    def default_hyperparameters(self) -> dict[str, Any]:
-        """Hyperparameters a suite may override, with their defaults (a fresh dict on every call)."""
-        return defaults(self._table)
-
-    def parameters(self) -> tuple[ParameterSpec, ...]:
-        """The hyperparameters as :class:`~synbench.api.ParameterSpec` (name, default, description)."""
-        return tuple(item.spec for item in self._table)
-
-    def resolve_hyperparameters(self, given: Mapping[str, Any]) -> dict[str, Any]:
-        """Merge ``given`` over the defaults and validate them.
-
-        Raises:
-            InvalidParameterError: for an unknown key (naming the valid keys, with a "did you mean"
-                hint), a wrong type or a value out of range.
-        """
-        return resolve(self._table, given, f"algorithm '{self.name}'")
 
     def incompatibility(self, agent: AgentInfo, env: gymnasium.Env) -> str | None:
         """Return why this algorithm cannot drive ``env``, or ``None``.
@@ -81,11 +54,12 @@ class _SB3Algorithm(ABC):
         Raises:
             InvalidParameterError: for invalid hyperparameters.
             SynbenchError: if the env is incompatible (see :meth:`incompatibility`).
-            ValueError: if ``context.checkpoints`` is not strictly ascending in [0, total_steps] and ending
-                at ``total_steps``.
+
+        The schedule itself (strictly ascending ints in [0, total_steps], ending at ``total_steps``) is
+        guaranteed by :class:`synbench.TrainContext`, which refuses any other with ``ValueError``.
         """
         hyperparameters = self.resolve_hyperparameters(context.hyperparameters)
-        checkpoints = _check_schedule(context.checkpoints, context.total_steps)
+        checkpoints = context.checkpoints
 
         import torch
 
@@ -149,7 +123,7 @@ class SACAlgorithm(_SB3Algorithm):
 
     name: ClassVar[str] = "sac"
     description: ClassVar[str] = "Soft Actor-Critic (Stable-Baselines3), thesis hyperparameters"
-    _table = SAC_HYPERPARAMETERS
+    hyperparameter_specs = SAC_HYPERPARAMETERS
 
     def _build(
         self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
@@ -178,7 +152,7 @@ class TD3Algorithm(_SB3Algorithm):
 
     name: ClassVar[str] = "td3"
     description: ClassVar[str] = "Twin Delayed DDPG (Stable-Baselines3), thesis hyperparameters"
-    _table = TD3_HYPERPARAMETERS
+    hyperparameter_specs = TD3_HYPERPARAMETERS
 
     def _build(
         self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str
@@ -207,7 +181,7 @@ class PPOAlgorithm(_SB3Algorithm):
 
     name: ClassVar[str] = "sb3-ppo"
     description: ClassVar[str] = "Proximal Policy Optimisation (Stable-Baselines3 defaults)"
-    _table = PPO_HYPERPARAMETERS
+    hyperparameter_specs = PPO_HYPERPARAMETERS
     _emitter: ClassVar[str] = "OnPolicyCheckpointEmitter"
 
     def _build(self, env: gymnasium.Env, hyperparameters: dict[str, Any], seed: int, device: str) -> Any:
@@ -235,15 +209,3 @@ class PPOAlgorithm(_SB3Algorithm):
             seed=seed,
             device=device,
         )
-
-
-def _check_schedule(checkpoints: Sequence[int], total_steps: int) -> tuple[int, ...]:
-    """Return the checkpoints as a tuple if strictly ascending in [0, total_steps] and ending at it."""
-    steps = tuple(int(step) for step in checkpoints)
-    ascending = all(a < b for a, b in itertools.pairwise(steps))
-    if not steps or not ascending or steps[0] < 0 or steps[-1] != total_steps:
-        raise ValueError(
-            f"checkpoints must be strictly ascending env steps in [0, {total_steps}] ending at total_steps "
-            f"{total_steps}; got {list(checkpoints)}"
-        )
-    return steps

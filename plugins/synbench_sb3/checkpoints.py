@@ -25,12 +25,11 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 
-from synbench.api import CheckpointCallback
-from synbench.randomness import preserved_random_state
+from synbench import CheckpointCallback, env_rng_owners, preserved_random_state
 
 
 class SB3Policy:
-    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.api.Policy`).
+    """A frozen, deterministic policy from one checkpoint (follows :class:`synbench.Policy`).
 
     ``act`` runs a deep copy of the SB3 policy taken at the checkpoint, so it keeps returning the
     checkpoint's actions after training moves on. ``save`` writes the live model and is therefore valid
@@ -89,21 +88,15 @@ class SB3Policy:
 # --------------------------------------------------------------------------------------------------
 def _generators(model: BaseAlgorithm) -> list[Any]:
     """Objects whose ``_np_random`` Generator training may draw from: spaces and the training envs."""
-    owners: list[Any] = [model.action_space, model.observation_space]
-    vec_env = model.get_env()
-    for env in getattr(vec_env, "envs", ()):  # DummyVecEnv; other VecEnvs live in other processes
-        owners += [env, env.unwrapped, env.action_space, env.observation_space]
-    unique: dict[int, Any] = {}
-    for owner in owners:
-        unique.setdefault(id(owner), owner)
-    return list(unique.values())
+    envs = getattr(model.get_env(), "envs", ())  # DummyVecEnv; other VecEnvs live in other processes
+    return [model.action_space, model.observation_space, *env_rng_owners(envs)]
 
 
 @contextlib.contextmanager
 def isolated_rng(model: BaseAlgorithm) -> Iterator[None]:
     """Run a block without disturbing any random stream that training draws from.
 
-    Saves and restores (:func:`synbench.randomness.preserved_random_state`): torch's CPU RNG (and CUDA RNGs
+    Saves and restores (:func:`synbench.preserved_random_state`): torch's CPU RNG (and CUDA RNGs
     if CUDA is initialised), numpy's global RNG, Python's ``random``, the ``np_random`` Generators of the
     model's spaces and of each training env (and its spaces); and ``model.policy``'s train/eval mode and
     torch's grad mode.

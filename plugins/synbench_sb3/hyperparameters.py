@@ -13,29 +13,21 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from synbench.hyperparameters import KINDS, Checker, Hyperparameter, defaults, hyperparameter, layers, number
-from synbench.hyperparameters import resolve as _resolve
+from synbench import PARAMETER_KINDS, ParameterSpec, TypeCheck, check_layers, check_number, hyperparameter
 
-__all__ = [
-    "PPO_HYPERPARAMETERS",
-    "SAC_HYPERPARAMETERS",
-    "TD3_HYPERPARAMETERS",
-    "Hyperparameter",
-    "defaults",
-    "resolve",
-]
+__all__ = ["PPO_HYPERPARAMETERS", "SAC_HYPERPARAMETERS", "TD3_HYPERPARAMETERS"]
 
 
 # --------------------------------------------------------------------------------------------------
-# Type checks of SB3's own kinds (the standard ones come from synbench.hyperparameters)
+# Type checks of SB3's own kinds (the standard ones are synbench.PARAMETER_KINDS)
 # --------------------------------------------------------------------------------------------------
 def _net_arch(value: Any) -> list[int] | dict[str, list[int]]:
     """Accept a non-empty list of layer widths, or ``{"pi": [...], "qf": [...]}`` (actor, critics)."""
     if isinstance(value, Mapping):
         if set(value) != {"pi", "qf"}:
             raise TypeError
-        return {key: layers(value[key]) for key in ("pi", "qf")}
-    return layers(value)
+        return {key: check_layers(value[key]) for key in ("pi", "qf")}
+    return check_layers(value)
 
 
 def _ent_coef(value: Any) -> str | float:
@@ -51,7 +43,7 @@ def _ent_coef(value: Any) -> str | float:
             if math.isfinite(initial) and initial > 0:
                 return value
         raise TypeError
-    alpha = number(value)
+    alpha = check_number(value)
     if alpha <= 0:
         raise TypeError
     return alpha
@@ -61,18 +53,18 @@ def _target_entropy(value: Any) -> str | float:
     """Accept ``"auto"`` (= −A, the negative action dimension) or a number (nats)."""
     if value == "auto":
         return value
-    return number(value)
+    return check_number(value)
 
 
-_KINDS: dict[str, tuple[str, Checker]] = {
-    **KINDS,
+_KINDS: dict[str, tuple[str, TypeCheck]] = {
+    **PARAMETER_KINDS,
     "net_arch": ("a non-empty list of positive integers, or {'pi': [...], 'qf': [...]}", _net_arch),
     "ent_coef": ("'auto', 'auto_<positive number>' or a positive number", _ent_coef),
     "target_entropy": ("'auto' or a number", _target_entropy),
 }
 
 
-def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> Hyperparameter:
+def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> ParameterSpec:
     return hyperparameter(name, default, kind, description, kinds=_KINDS, **limits)
 
 
@@ -82,7 +74,7 @@ def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> H
 _POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
 
 
-def _common(learning_rate: float, learning_starts: int) -> tuple[Hyperparameter, ...]:
+def _common(learning_rate: float, learning_starts: int) -> tuple[ParameterSpec, ...]:
     return (
         _h("learning_rate", learning_rate, "number", "Adam step size of every optimiser", **_POSITIVE),
         _h("batch_size", 256, "int", "transitions per gradient step", minimum=1),
@@ -96,12 +88,12 @@ def _common(learning_rate: float, learning_starts: int) -> tuple[Hyperparameter,
     )
 
 
-_TAIL: tuple[Hyperparameter, ...] = (
+_TAIL: tuple[ParameterSpec, ...] = (
     _h("device", None, "device", "torch device; None uses TrainContext.device (itself 'cpu' by default)"),
     _h("verbose", 0, "int", "Stable-Baselines3 verbosity", choices=(0, 1, 2)),
 )
 
-SAC_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+SAC_HYPERPARAMETERS: tuple[ParameterSpec, ...] = (
     *_common(learning_rate=3e-4, learning_starts=1000),
     _h("ent_coef", "auto", "ent_coef", "entropy coefficient α: 'auto' (learned, α₀ = 1), 'auto_<α₀>' or α"),
     _h("target_entropy", "auto", "target_entropy", "entropy target of a learned α (nats); 'auto' = −A"),
@@ -109,7 +101,7 @@ SAC_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 )
 """SAC: the thesis's softlearning settings (lr 3e-4 for policy, Q and α; targets updated every step)."""
 
-TD3_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+TD3_HYPERPARAMETERS: tuple[ParameterSpec, ...] = (
     *_common(learning_rate=1e-3, learning_starts=10_000),
     _h("action_noise_std", 0.1, "number", "std of the Gaussian exploration noise (0 = none)", minimum=0.0),
     _h("target_policy_noise", 0.2, "number", "std of the target-policy smoothing noise", minimum=0.0),
@@ -120,7 +112,7 @@ TD3_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
 """TD3: the thesis's settings; ``policy_delay`` 2 (see :class:`synbench_sb3.TD3Algorithm` for why)."""
 
 
-PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
+PPO_HYPERPARAMETERS: tuple[ParameterSpec, ...] = (
     _h("learning_rate", 3e-4, "number", "Adam step size", **_POSITIVE),
     _h("n_steps", 2048, "int", "env steps collected per update (one env)", minimum=2),
     _h("batch_size", 64, "int", "minibatch size", minimum=2),
@@ -135,11 +127,3 @@ PPO_HYPERPARAMETERS: tuple[Hyperparameter, ...] = (
     *_TAIL,
 )
 """SB3 PPO: Stable-Baselines3's own defaults (its MuJoCo benchmarks' starting point)."""
-
-
-def resolve(table: tuple[Hyperparameter, ...], given: Mapping[str, Any], owner: str) -> dict[str, Any]:
-    """Merge ``given`` over the defaults of ``table`` and validate every value.
-
-    See :func:`synbench.hyperparameters.resolve` (the messages for unknown keys, types and ranges).
-    """
-    return _resolve(table, given, owner)

@@ -28,13 +28,19 @@ def describe_agents() -> list[dict[str, Any]]:
                 "name": agent.name,
                 "plugin": registration.plugin,
                 "description": agent.description,
-                "parameters": [{**asdict(p), "valid": p.valid_values()} for p in specs],
+                "parameters": [_describe_parameter(p) for p in specs],
                 "defaults": asdict(info),
                 "performance_direction": PERFORMANCE_DIRECTIONS.get(info.performance),
                 "performance_unit": PERFORMANCE_UNITS.get(info.performance),
             }
         )
     return described
+
+
+def _describe_parameter(spec: Any) -> dict[str, Any]:
+    """A ParameterSpec as JSON-ready fields plus its valid values in words (its type check left out)."""
+    fields = {key: value for key, value in asdict(spec).items() if not callable(value)}
+    return {**fields, "valid": spec.valid_values()}
 
 
 def agents_command(

@@ -13,7 +13,7 @@ def validate(
     profile: list[str] = typer.Option(None, "--profile", help="Profile(s) to check (default: all)."),
 ) -> None:
     """Validate SUITE and every profile in it: keys, types, agent/algorithm names and parameters."""
-    from synbench.evaluator import expand_cells
+    from synbench.cells import expand_cells
     from synbench.plugins import load_plugins
     from synbench.suite import load_suite
 

@@ -1,0 +1,278 @@
+"""A suite's expansion into cells (agent configuration × algorithm × seed), each fully resolved.
+
+Every name and parameter is resolved against the plugins here, once, before anything trains: a cell
+carries the typed :class:`~synbench.api.EvaluationSettings` and the :class:`Schedule` that actually runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+from synbench.api import (
+    AgentInfo,
+    Algorithm,
+    EvaluationSettings,
+    WindowSpec,
+    checked_schedule,
+    resolve_parameters,
+)
+from synbench.errors import InvalidParameterError, SuiteError
+from synbench.plugins import Plugins
+from synbench.suite import Evaluation, Suite, Training
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """When an algorithm hands out checkpoints, in env steps.
+
+    Attributes:
+        total_steps: training budget in env steps (0 for a controller without training).
+        checkpoints: strictly ascending env steps >= 0, the last equal to ``total_steps``.
+
+    Raises:
+        ValueError: if the checkpoints break those guarantees (:func:`synbench.api.checked_schedule`, the
+            same check as :class:`~synbench.api.TrainContext`'s).
+    """
+
+    total_steps: int
+    checkpoints: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        checked = checked_schedule(self.total_steps, self.checkpoints, "Schedule")
+        object.__setattr__(self, "checkpoints", checked)
+
+    @classmethod
+    def for_algorithm(cls, algorithm: Algorithm, training: Training) -> Schedule:
+        """The suite's schedule, or one checkpoint at step 0 for an algorithm that does not train."""
+        if not algorithm.needs_training:
+            return cls(0, (0,))
+        return cls(training.steps, training.schedule())
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One unit of work: an agent configuration × an algorithm × a seed.
+
+    Attributes:
+        id: stable id: label, algorithm, seed and a hash of everything that affects the numbers.
+        agent: agent name; ``agent_params`` its resolved parameters; ``agent_label`` its table label.
+        algorithm: algorithm name; ``hyperparameters`` its resolved hyperparameters (defaults merged).
+        seed: training seed.
+        schedule: the checkpoints this cell's algorithm hands out (env steps).
+        settings: how each checkpoint is evaluated (the agent's window with the suite's overrides).
+        performance: the agent's performance kind.
+        device: torch device.
+    """
+
+    id: str
+    agent: str
+    agent_label: str
+    agent_params: dict[str, Any]
+    algorithm: str
+    hyperparameters: dict[str, Any]
+    seed: int
+    schedule: Schedule
+    settings: EvaluationSettings
+    performance: str = "distance"
+    device: str = "cpu"
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the store's ``spec_json``)."""
+        data = asdict(self)
+        del data["schedule"]
+        data["total_steps"] = self.schedule.total_steps
+        data["checkpoints"] = list(self.schedule.checkpoints)
+        return data
+
+
+def _label(name: str, params: Mapping[str, Any], given: Mapping[str, Any]) -> str:
+    if not given:
+        return name
+    return name + "(" + ",".join(f"{k}={params[k]}" for k in sorted(given)) + ")"
+
+
+def _cell_id(label: str, algorithm: str, seed: int, payload: Mapping[str, Any]) -> str:
+    digest = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:10]
+    safe = "".join(ch if ch.isalnum() or ch in "-_.=" else "_" for ch in label)
+    return f"{safe}-{algorithm}-s{seed}-{digest}"
+
+
+def agent_configurations(suite: Suite) -> list[tuple[str, str | None, dict[str, Any]]]:
+    """(agent name, label, given params) for every agent entry and sweep value, in suite order."""
+    configs: list[tuple[str, str | None, dict[str, Any]]] = []
+    for entry in suite.agents:
+        if entry.sweep is None:
+            configs.append((entry.name, entry.label, dict(entry.params)))
+            continue
+        for value in entry.sweep.values:
+            params = {**entry.params, entry.sweep.param: value}
+            label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
+            configs.append((entry.name, label, params))
+    return configs
+
+
+def effective_window(agent_window: WindowSpec, evaluation: Evaluation) -> WindowSpec:
+    """The agent's window with the suite's ``evaluation.window`` overrides applied."""
+    if evaluation.window is None:
+        return agent_window
+    override = {k: v for k, v in evaluation.window.model_dump().items() if v is not None}
+    return replace(agent_window, **override)
+
+
+def evaluation_settings(evaluation: Evaluation, info: AgentInfo) -> EvaluationSettings:
+    """The typed settings of one agent configuration, from the suite's validated ``[evaluation]``."""
+    return EvaluationSettings(
+        rollouts=evaluation.rollouts,
+        steps=evaluation.steps,
+        components=evaluation.components or evaluation.rollouts - 1,
+        variant=evaluation.variant,
+        rule=evaluation.rule,
+        signal=evaluation.signal,
+        align=evaluation.align,
+        window=effective_window(info.window, evaluation),
+        static_distance=evaluation.static_distance,
+        static_signal_std=evaluation.static_signal_std,
+        exclude_flagged=evaluation.exclude_flagged,
+        energy_measure=evaluation.energy_measure,
+        seed=evaluation.seed,
+    )
+
+
+def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | None = None) -> list[Cell]:
+    """Resolve names and parameters against the plugins and expand the suite into cells.
+
+    Args:
+        suite: a validated suite (profile applied).
+        plugins: the loaded plugins.
+        algorithms: restrict to these algorithm names (``--algo``); each must be in the suite.
+
+    Raises:
+        SynbenchError: for unknown names, invalid parameters, a schedule an algorithm cannot
+            checkpoint on, or an algorithm that cannot drive an agent.
+    """
+    source = f"suite '{suite.suite.name}'"
+    chosen = _chosen_algorithms(suite, plugins, algorithms)
+    hyperparameters = {name: _resolve_hyperparameters(plugins, suite, name) for name in chosen}
+    schedules = {}
+    for name, hyper in hyperparameters.items():
+        algorithm = plugins.algorithms.get(name)
+        schedules[name] = Schedule.for_algorithm(algorithm, suite.training)
+        _check_schedule(algorithm, suite, name, hyper)
+    for metric in suite.metrics:
+        plugins.metrics.get(metric)
+    # the id hashes the suite's own tables, so ids stay stable however the settings are represented
+    evaluation_table = suite.evaluation.model_dump()
+    cells = []
+    for index, (agent_name, label, given) in enumerate(agent_configurations(suite)):
+        agent = plugins.agents.get(agent_name)
+        where = f"{source}: agents[{index}] ('{agent_name}')"
+        try:
+            params = resolve_parameters(agent.parameters(), given, where)
+            info = agent.info(params)  # may refuse a combination of individually valid values
+        except InvalidParameterError as exc:
+            message = str(exc)
+            raise SuiteError(message if message.startswith(where) else f"{where}: {message}") from None
+        settings = evaluation_settings(suite.evaluation, info)
+        _check_window(settings, where)
+        label = label or _label(agent_name, params, given)
+        for algo_name in chosen:
+            _check_compatible(plugins, algo_name, agent, info, params, where)
+            hyper = hyperparameters[algo_name]
+            for seed in suite.seed_list():
+                payload = {
+                    "agent": agent_name,
+                    "params": params,
+                    "algorithm": algo_name,
+                    "hyper": hyper,
+                    "seed": seed,
+                    "steps": suite.training.steps,
+                    "schedule": suite.training.schedule(),
+                    "evaluation": evaluation_table,
+                    "device": suite.training.device,
+                }
+                cells.append(
+                    Cell(
+                        id=_cell_id(label, algo_name, seed, payload),
+                        agent=agent_name,
+                        agent_label=label,
+                        agent_params=params,
+                        algorithm=algo_name,
+                        hyperparameters=hyper,
+                        seed=seed,
+                        schedule=schedules[algo_name],
+                        settings=settings,
+                        performance=info.performance,
+                        device=suite.training.device,
+                    )
+                )
+    return cells
+
+
+def _chosen_algorithms(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | None) -> list[str]:
+    chosen = list(suite.algorithms) if not algorithms else list(dict.fromkeys(algorithms))
+    for name in chosen:
+        if name not in suite.algorithms:
+            plugins.algorithms.get(name)  # unknown everywhere: "did you mean" from the registry
+            raise SuiteError(
+                f"suite '{suite.suite.name}': algorithm '{name}' is not listed in the suite's [algorithms]; "
+                f"it lists {', '.join(suite.algorithms)}. Add [algorithms.{name}] to the suite file to run "
+                "it."
+            )
+    for name in suite.algorithms:
+        plugins.algorithms.get(name)
+    return chosen
+
+
+def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> dict[str, Any]:
+    given = suite.algorithms[algo_name].hyperparameters
+    try:
+        return plugins.algorithms.get(algo_name).resolve_hyperparameters(given)
+    except InvalidParameterError as exc:
+        raise SuiteError(
+            f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}"
+        ) from None
+
+
+def _check_schedule(algorithm: Algorithm, suite: Suite, algo_name: str, hyper: dict[str, Any]) -> None:
+    """Ask an algorithm that has constraints on the schedule (e.g. PPO iterations) whether it fits."""
+    problem = getattr(algorithm, "schedule_problem", None)
+    if problem is None or not algorithm.needs_training:
+        return
+    reason = problem(suite.training.schedule(), hyper)
+    if reason:
+        raise SuiteError(
+            f"suite '{suite.suite.name}': training: algorithm '{algo_name}' cannot checkpoint on "
+            f"this schedule: {reason}"
+        )
+
+
+def _check_compatible(
+    plugins: Plugins, algo_name: str, agent: Any, info: AgentInfo, params: dict[str, Any], where: str
+) -> None:
+    algorithm = plugins.algorithms.get(algo_name)
+    env = agent.make_env(params)
+    try:
+        reason = algorithm.incompatibility(info, env)
+    finally:
+        env.close()
+    if reason:
+        raise SuiteError(f"{where}: algorithm '{algo_name}' cannot drive this agent: {reason}")
+
+
+def _check_window(settings: EvaluationSettings, where: str) -> None:
+    window, steps = settings.window, settings.steps
+    if window.start > steps - 2:
+        raise SuiteError(
+            f"{where}: the synergy window starts at step {window.start}, but evaluation.steps is {steps}; "
+            f"raise evaluation.steps or set evaluation.window.start below {steps - 1}"
+        )
+    if window.kind == "fixed" and window.start + (window.length or 0) > steps:
+        raise SuiteError(
+            f"{where}: the fixed synergy window [{window.start}, {window.start + (window.length or 0)}) "
+            f"does not fit in evaluation.steps = {steps}; raise evaluation.steps or override "
+            f"evaluation.window"
+        )

@@ -1,0 +1,121 @@
+"""The standard kinds of parameter values (type checks) and :func:`parameter`, a typed ParameterSpec.
+
+A kind is a name (``"int"``, ``"number"``, ...) for a pair: the words that messages use (``"an integer"``)
+and a type check that returns the value to use or raises ``TypeError``. :func:`parameter` looks the kind
+up and returns a :class:`~synbench.api.ParameterSpec` that checks it; agents and algorithms declare their
+parameters this way (``synbench.hyperparameter`` is the same function under the name algorithms use)::
+
+    from synbench import parameter
+
+    SPECS = (
+        parameter("dof", 6, "int", "number of motors", choices=(2, 3, 4, 5, 6)),
+        parameter("mass_scale", 1.0, "number", "factor on every mass", minimum=0.0, exclusive_minimum=True),
+    )
+
+Only the standard library and synbench's API are imported here.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from synbench.api import ParameterSpec
+
+TypeCheck = Callable[[Any], Any]
+"""Returns the value to use (possibly normalised, e.g. ``1e6`` → ``1000000``) or raises ``TypeError``."""
+
+
+# --------------------------------------------------------------------------------------------------
+# Type checks
+# --------------------------------------------------------------------------------------------------
+def integer(value: Any) -> int:
+    """Accept an int, or an integral float such as TOML's ``1e6``; reject bools and everything else."""
+    if isinstance(value, bool):
+        raise TypeError
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+        return int(value)
+    raise TypeError
+
+
+def number(value: Any) -> float:
+    """Accept an int or a finite float (not a bool, not a string); return it as a float."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise TypeError
+    return float(value)
+
+
+def boolean(value: Any) -> bool:
+    """Accept ``True`` or ``False`` only (not 0/1, not ``"true"``)."""
+    if not isinstance(value, bool):
+        raise TypeError
+    return value
+
+
+def string(value: Any) -> str:
+    """Accept a string (its choices are checked by the spec)."""
+    if not isinstance(value, str):
+        raise TypeError
+    return value
+
+
+def layers(value: Any) -> list[int]:
+    """Accept a non-empty list of positive layer widths; return a new list of ints."""
+    if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
+        raise TypeError
+    widths = [integer(width) for width in value]
+    if any(width < 1 for width in widths):
+        raise TypeError
+    return widths
+
+
+def device(value: Any) -> str | None:
+    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise TypeError
+    return value
+
+
+KINDS: dict[str, tuple[str, TypeCheck]] = {
+    "int": ("an integer", integer),
+    "number": ("a number", number),
+    "bool": ("true or false", boolean),
+    "str": ("a string", string),
+    "layers": ("a non-empty list of positive integers", layers),
+    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", device),
+}
+"""The standard kinds: name → (words for messages, type check). Plugins may pass their own."""
+
+
+def parameter(
+    name: str,
+    default: Any,
+    kind: str,
+    description: str,
+    kinds: Mapping[str, tuple[str, TypeCheck]] = KINDS,
+    **limits: Any,
+) -> ParameterSpec:
+    """Describe one parameter whose values must be of ``kind``.
+
+    Args:
+        name: its key in suite files.
+        default: its default value.
+        kind: a key of ``kinds`` (``"int"``, ``"number"``, ``"bool"``, ``"str"``, ``"layers"``, ``"device"``).
+        description: one line for listings and docs.
+        kinds: the kinds to look ``kind`` up in (:data:`KINDS` plus a plugin's own).
+        **limits: ``minimum``, ``maximum``, ``exclusive_minimum`` or ``choices`` of the ParameterSpec.
+
+    Raises:
+        KeyError: for a ``kind`` that is not in ``kinds`` (a mistake in the plugin, not the suite).
+    """
+    try:
+        words, convert = kinds[kind]
+    except KeyError:
+        known = ", ".join(kinds)
+        raise KeyError(f"parameter '{name}': unknown kind {kind!r}; known kinds: {known}") from None
+    return ParameterSpec(name, default, description, **limits, kind=words, convert=convert)

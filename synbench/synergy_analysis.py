@@ -1,0 +1,175 @@
+"""The synergy analysis of one checkpoint (window, areas, curves, near-static flag) and its metrics.
+
+The analysis runs once per checkpoint; the metrics ``sa``, ``spatial_sa``, ``window_length`` and
+``flagged`` are registered :class:`synbench.api.Metric` objects like any other, reading that one analysis.
+``sa`` declares the run-level values FSA, DSA and SEA (DESIGN §3: SA(last), SA(last) − SA(first),
+max SA − min SA over the run's checkpoints in training order).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from synbench.api import AgentInfo, Direction, EvaluationSettings
+from synbench.metric_table import RunLevel
+from synbench.metrics import synergy
+from synbench.rollout import RolloutBatch
+
+
+@dataclass
+class CheckpointAnalysis:
+    """Synergy analysis of one checkpoint.
+
+    Attributes:
+        window: (start, length) of the synergy window, in env steps.
+        metrics: ``sa``, ``spatial_sa`` (``None`` where undefined), ``window_length`` (steps) and
+            ``flagged`` (1.0 or 0.0).
+        curves: ``spatiotemporal_r2`` (K,), ``spatial_r2`` (J,), ``spatial_loadings`` (J,).
+        flag_reason: why the checkpoint is flagged near-static, or ``None``.
+    """
+
+    window: tuple[int, int]
+    metrics: dict[str, float | None] = field(default_factory=dict)
+    curves: dict[str, list[float]] = field(default_factory=dict)
+    flag_reason: str | None = None
+
+
+def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSettings) -> CheckpointAnalysis:
+    """Window, spatiotemporal and spatial synergy of one checkpoint, and whether it is near-static.
+
+    A checkpoint is flagged when rollout 0 of a running task covers less than ``static_distance``
+    metres, or when the windowed source signal barely moves (mean over joints and rollouts of the
+    temporal standard deviation below ``static_signal_std``): a flat signal is trivially easy to
+    reconstruct and scores a misleadingly high synergy level (thesis §5.3).
+    """
+    window = settings.window
+    signal = batch.signal(settings.signal)
+    if window.kind == "distance":
+        start, length = synergy.distance_window(
+            batch.forward_velocity[0], batch.dt, window.start, float(window.distance)
+        )
+    else:
+        start, length = synergy.fixed_window(batch.n_steps, window.start, int(window.length))
+    analysis = CheckpointAnalysis(window=(start, length))
+    reasons = []
+    travelled = float(np.sum(batch.forward_velocity[0]) * batch.dt)
+    if window.kind == "distance" and abs(travelled) < settings.static_distance:
+        reasons.append(f"rollout 0 travelled {travelled:.3g} m < {settings.static_distance:g} m")
+    spread = float(signal[:, start : start + length].std(axis=1).mean())
+    if spread < settings.static_signal_std:
+        reasons.append(f"signal std {spread:.3g} < {settings.static_signal_std:g}")
+    analysis.flag_reason = "; ".join(reasons) or None
+    components = min(settings.components, batch.n_rollouts)
+    try:
+        st = synergy.spatiotemporal_synergy(
+            signal, start, length, components, settings.variant, settings.rule, settings.align
+        )
+        analysis.metrics["sa"] = st.area
+        analysis.curves["spatiotemporal_r2"] = st.r2.tolist()
+    except ValueError as exc:  # zero-variance signal: undefined, recorded as missing and flagged
+        analysis.metrics["sa"] = None
+        analysis.flag_reason = analysis.flag_reason or f"synergy undefined: {exc}"
+    try:
+        sp = synergy.spatial_synergy(signal, start, length, settings.rule, settings.align)
+        analysis.metrics["spatial_sa"] = sp.area
+        analysis.curves["spatial_r2"] = sp.r2.tolist()
+        analysis.curves["spatial_loadings"] = sp.loadings.tolist()
+    except ValueError:
+        analysis.metrics["spatial_sa"] = None
+    analysis.metrics["window_length"] = float(length)
+    analysis.metrics["flagged"] = float(analysis.flag_reason is not None)
+    return analysis
+
+
+_LAST: list[tuple[RolloutBatch, AgentInfo, EvaluationSettings, CheckpointAnalysis]] = []
+
+
+def checkpoint_analysis(
+    batch: RolloutBatch, info: AgentInfo, settings: EvaluationSettings
+) -> CheckpointAnalysis:
+    """:func:`analyse_synergy`, computed once per checkpoint however many synergy metrics ask for it.
+
+    Remembers only the latest checkpoint (by identity of the batch, equality of agent and settings), so
+    the cell runner and the four synergy metrics share one analysis without any bookkeeping.
+    """
+    if _LAST and _LAST[0][0] is batch and _LAST[0][1] == info and _LAST[0][2] == settings:
+        return _LAST[0][3]
+    analysis = analyse_synergy(batch, info, settings)
+    _LAST[:] = [(batch, info, settings, analysis)]
+    return analysis
+
+
+@dataclass(frozen=True)
+class _AnalysisMetric:
+    """A metric whose value is one entry of the checkpoint's synergy analysis."""
+
+    name: str
+    direction: Direction
+    unit: str
+    description: str
+    label: str
+    run_level: tuple[RunLevel, ...]
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """The analysis's value of this metric (``None`` where undefined)."""
+        return checkpoint_analysis(batch, agent, settings).metrics[self.name]
+
+
+SURFACE_AREA = _AnalysisMetric(
+    name="sa",
+    direction="higher",
+    unit="",
+    description="spatiotemporal synergy surface area ∫₁ᴷ R² dk of the checkpoint's windowed actions",
+    label="SA",
+    run_level=(
+        RunLevel("fsa", "final", label="FSA", description="final surface area SA(last)", respects_flags=True),
+        RunLevel(
+            "dsa", "delta", label="DSA", description="SA(last) − SA(first), signed", respects_flags=True
+        ),
+        RunLevel(
+            "sea",
+            "range",
+            label="SEA",
+            direction="lower",
+            description="synergy exploration area max SA − min SA (the thesis's ASA)",
+            respects_flags=True,
+        ),
+    ),
+)
+SPATIAL_SURFACE_AREA = _AnalysisMetric(
+    name="spatial_sa",
+    direction="higher",
+    unit="",
+    description="spatial synergy surface area ∫₁ᴶ R² dk (VAF over joints)",
+    label="spatial SA",
+    run_level=(RunLevel("spatial_sa", column="extra"),),
+)
+WINDOW_LENGTH = _AnalysisMetric(
+    name="window_length",
+    direction="neither",
+    unit="steps",
+    description="length of the synergy window (distance windows depend on the policy's speed)",
+    label="window",
+    run_level=(),
+)
+FLAGGED = _AnalysisMetric(
+    name="flagged",
+    direction="lower",
+    unit="",
+    description="1 if the checkpoint is flagged near-static (or its synergy is undefined), else 0",
+    label="flagged",
+    run_level=(
+        RunLevel(
+            "flagged_checkpoints",
+            "sum",
+            label="flagged",
+            description="number of checkpoints flagged near-static",
+            column="extra",
+        ),
+    ),
+)
+
+SYNERGY_METRICS = (SURFACE_AREA, SPATIAL_SURFACE_AREA, WINDOW_LENGTH, FLAGGED)
+"""Always computed: the synergy analysis is what synbench measures."""
