@@ -43,9 +43,9 @@ def _root(
 
 
 def _add_commands() -> None:
-    from synbench.cli import agents, plugins, report, run, validate
+    from synbench.cli import agents, algorithms, metrics, plugins, report, run, validate
 
-    for module in (run, validate, report, plugins, agents):
+    for module in (run, validate, report, plugins, agents, algorithms, metrics):
         module.register(app)
 
 

@@ -1,0 +1,164 @@
+"""The metric table: run-level declarations, reductions, defaults and the run-level computation."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from conftest import run_cli
+
+from synbench import RunLevel
+from synbench.errors import PluginError
+from synbench.metric_table import REDUCTIONS, SeriesPoint, build_metric_table, reduction, run_level_values
+from synbench.plugins import create_plugin_manager
+
+
+@dataclass(frozen=True)
+class Plain:
+    """A metric written against the documented protocol only: no label, no run_level."""
+
+    name: str = "plain"
+    direction: str = "lower"
+    unit: str = "N"
+    description: str = "a plain metric"
+
+    def compute(self, batch, agent, settings):
+        return 1.0
+
+
+STEPS = np.array([100.0, 200.0, 300.0, 400.0])
+VALUES = np.array([3.0, 1.0, 4.0, 2.0])
+
+
+@pytest.mark.parametrize(
+    "name, expected",
+    [
+        ("final", 2.0),
+        ("first", 3.0),
+        ("delta", -1.0),
+        ("range", 3.0),
+        ("max", 4.0),
+        ("min", 1.0),
+        ("mean", 2.5),
+        ("sum", 10.0),
+        ("mean_last:2", 3.0),
+        ("mean_last:10", 2.5),
+        # trapezoid over progress 0, 1/3, 2/3, 1: (3+1)/2/3 + (1+4)/2/3 + (4+2)/2/3
+        ("area", (2.0 + 2.5 + 3.0) / 3),
+    ],
+)
+def test_every_standard_reduction_in_closed_form(name, expected):
+    assert reduction(name)(STEPS, VALUES) == pytest.approx(expected)
+
+
+def test_reductions_of_one_checkpoint():
+    one_step, one = np.array([0.0]), np.array([5.0])
+    assert reduction("final")(one_step, one) == 5.0
+    assert reduction("delta")(one_step, one) is None and reduction("range")(one_step, one) is None
+    assert reduction("area")(one_step, one) == 5.0
+
+
+@pytest.mark.parametrize("bad", ["median", "mean_last:0", "mean_last:x", "mean_last:"])
+def test_an_unknown_reduction_is_refused_naming_the_valid_ones(bad):
+    with pytest.raises(ValueError, match="valid: final, first"):
+        reduction(bad)
+
+    @dataclass(frozen=True)
+    class Bad(Plain):
+        run_level: tuple = (RunLevel("plain", bad),)
+
+    with pytest.raises(PluginError, match=r"metric 'plain'.*unknown reduction"):
+        build_metric_table([Bad()])
+
+
+def test_a_metric_without_declarations_gets_its_final_value_as_a_main_column():
+    table = build_metric_table([Plain()])
+    (checkpoint,) = table.checkpoint
+    assert (checkpoint.name, checkpoint.label, checkpoint.unit, checkpoint.direction) == (
+        "plain",
+        "plain",
+        "N",
+        "lower",
+    )
+    (run,) = table.run
+    assert (run.name, run.source, run.reduce, run.column) == ("plain", "plain", "final", "main")
+    assert run.tasks is None
+    assert run.shown_for("distance") and run.shown_for("tracking_rms") and run.direction_for("x") == "lower"
+
+
+def test_two_metrics_declaring_one_run_level_name_are_refused_naming_both():
+    @dataclass(frozen=True)
+    class Clash(Plain):
+        name: str = "clash"
+        run_level: tuple = (RunLevel("plain"),)
+
+    with pytest.raises(PluginError, match="'plain' is declared by metric 'plain' and by metric 'clash'"):
+        build_metric_table([Plain(), Clash()])
+
+
+def test_an_invalid_direction_is_refused():
+    with pytest.raises(PluginError, match="direction must be one of higher, lower, neither"):
+        build_metric_table([Plain(direction="up")])
+
+
+def test_the_first_party_table_has_the_thesis_columns_per_task():
+    table = create_plugin_manager(load_entrypoints=False).metric_table()
+    by_name = {d.name: d for d in table.run}
+    shown = {
+        task: [d.name for d in table.run if d.shown_for(task)]
+        for task in ("distance", "tracking_rms", "height_rms")
+    }
+    assert shown == {
+        "distance": ["performance", "performance_energy", "energy", "fsa", "dsa", "sea"],
+        "tracking_rms": ["performance", "ee_index", "energy", "fsa", "dsa", "sea"],
+        "height_rms": ["performance", "energy", "energy_ref", "fsa", "dsa", "sea"],
+    }
+    assert [by_name[n].reduce for n in ("fsa", "dsa", "sea")] == ["final", "delta", "range"]
+    assert all(by_name[n].source == "sa" and by_name[n].respects_flags for n in ("fsa", "dsa", "sea"))
+    assert by_name["sea"].direction == "lower" and by_name["fsa"].direction == "higher"
+    performance = by_name["performance"]
+    assert performance.direction_for("distance") == "higher"
+    assert performance.direction_for("tracking_rms") == "lower"
+    assert performance.label_for("distance") == "distance"
+    assert performance.label_for("height_rms") == "RMS error"
+    flagged = by_name["flagged_checkpoints"]
+    assert (flagged.reduce, flagged.source) == ("sum", "flagged")
+
+
+def _points(*rows):
+    return [SeriesPoint(step, flagged, metrics) for step, flagged, metrics in rows]
+
+
+def test_run_level_values_respect_flags_and_missing_values():
+    table = create_plugin_manager(load_entrypoints=False).metric_table()
+    points = _points(
+        (100, True, {"sa": 7.0, "performance": 1.0, "flagged": 1.0}),
+        (200, False, {"sa": 2.0, "performance": 2.0, "flagged": 0.0}),
+        (300, True, {"sa": None, "performance": None, "flagged": 1.0}),  # synergy undefined: flagged
+    )
+    values = run_level_values(table, points, exclude_flagged=False)
+    assert values["fsa"] == 2.0  # the last checkpoint with a defined SA
+    assert values["dsa"] == pytest.approx(2.0 - 7.0) and values["sea"] == pytest.approx(5.0)
+    assert values["performance"] is None  # final = the last checkpoint's value, which does not apply
+    assert values["flagged_checkpoints"] == 2.0
+    excluded = run_level_values(table, points, exclude_flagged=True)
+    assert excluded["fsa"] == 2.0 and excluded["dsa"] is None and excluded["sea"] is None
+    assert excluded["flagged_checkpoints"] == 2.0  # the count itself never drops flagged checkpoints
+
+
+def test_synbench_metrics_json_lists_the_metric_table_with_plugins():
+    result = run_cli("metrics", "--json")
+    assert result.returncode == 0, result.stderr
+    document = json.loads(result.stdout)
+    assert document["schema"] == "synbench.metrics" and document["schema_version"] == 1
+    assert set(document["reductions"]) == set(REDUCTIONS)
+    checkpoint = {m["name"]: m for m in document["checkpoint"]}
+    assert checkpoint["energy"]["unit"] == "J" and checkpoint["energy"]["plugin"] == "synbench.builtin"
+    run = {m["name"]: m for m in document["run"]}
+    assert run["sea"]["reduce"] == "range" and run["sea"]["direction"] == "lower"
+    table = create_plugin_manager().metric_table().as_dict()
+    assert [m["name"] for m in document["run"]] == [m["name"] for m in table["run"]]
+    plain = run_cli("metrics")
+    assert plain.returncode == 0 and "run-level metrics" in plain.stdout and "sea" in plain.stdout
