@@ -1,0 +1,197 @@
+"""Every TOML snippet in README.md and docs/*.md parses and validates, so the docs cannot drift.
+
+- A whole suite (it has a ``[suite]`` table) must pass ``parse_suite`` without a profile and with each
+  profile it defines; its agent, algorithm and metric names must be registered, and ``synbench validate``
+  must accept it.
+- A suite fragment (e.g. only ``[evaluation]``) must validate when merged over a minimal valid suite.
+- A ``pyproject.toml`` snippet (``[project]``, ``[build-system]``, ``[tool]``) must parse as TOML.
+- A block preceded by the line ``<!-- invalid-toml-example -->`` is a deliberate mistake: it must be refused.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+from conftest import REPO, run_cli
+
+from synbench.errors import SynbenchError
+from synbench.suite import parse_suite
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+INVALID_MARKER = "<!-- invalid-toml-example -->"
+PYPROJECT_TABLES = {"project", "build-system", "tool"}
+MINIMAL_SUITE: dict[str, Any] = {
+    "suite": {"name": "doc"},
+    "agents": [{"name": "halfcheetah"}],
+    "algorithms": {"sac": {}},
+    "training": {"steps": 1000},
+}
+
+
+@dataclass(frozen=True)
+class Block:
+    path: Path
+    line: int  # 1-based line of the opening fence
+    text: str
+    invalid: bool
+
+    @property
+    def where(self) -> str:
+        return f"{self.path.relative_to(REPO)}:{self.line}"
+
+
+def toml_blocks(path: Path) -> list[Block]:
+    """The ```toml fenced blocks of a Markdown file, with the line of each opening fence."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    blocks, index = [], 0
+    while index < len(lines):
+        fence = re.match(r"^(\s*)(`{3,}|~{3,})\s*toml\s*$", lines[index])
+        if not fence:
+            index += 1
+            continue
+        start, marker = index, fence.group(2)
+        body = []
+        index += 1
+        while index < len(lines) and not lines[index].strip().startswith(marker):
+            body.append(lines[index])
+            index += 1
+        assert index < len(lines), f"{path.relative_to(REPO)}:{start + 1}: unclosed ```toml block"
+        previous = next((lines[i].strip() for i in range(start - 1, -1, -1) if lines[i].strip()), "")
+        blocks.append(Block(path, start + 1, "\n".join(body) + "\n", previous == INVALID_MARKER))
+        index += 1
+    return blocks
+
+
+DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+BLOCKS = [block for path in DOCS for block in toml_blocks(path)]
+
+
+def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
+    """``override`` deep-merged over ``base`` (tables merge, everything else replaces)."""
+    merged = copy.deepcopy(base)
+    for key, value in override.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def as_suite(raw: dict[str, Any]) -> dict[str, Any]:
+    """A fragment merged over :data:`MINIMAL_SUITE`; a whole suite unchanged."""
+    return raw if "suite" in raw else merge(MINIMAL_SUITE, raw)
+
+
+def check_names(raw: dict[str, Any], where: str) -> None:
+    """Agent, algorithm and metric names of a whole suite must be registered by the installed plugins."""
+    from synbench.plugins import create_plugin_manager
+
+    plugins = create_plugin_manager()
+    for entry in raw.get("agents", []):
+        assert entry["name"] in plugins.agents.names(), f"{where}: unknown agent '{entry['name']}'"
+    for name in raw.get("algorithms", {}):
+        assert name in plugins.algorithms.names(), f"{where}: unknown algorithm '{name}'"
+    for name in raw.get("metrics", []):
+        assert name in plugins.metrics.names(), f"{where}: unknown metric '{name}'"
+
+
+def validate(block: Block, tmp_path: Path) -> None:
+    """Raise (TOMLDecodeError, SynbenchError, AssertionError) if the block is not a valid snippet."""
+    raw = tomllib.loads(block.text)
+    if PYPROJECT_TABLES & set(raw):
+        groups = raw.get("project", {}).get("entry-points", {})
+        assert not groups or "synbench" in groups, f"{block.where}: entry points outside group 'synbench'"
+        return
+    suite_raw = as_suite(raw)
+    for profile in [None, *suite_raw.get("profiles", {})]:
+        parse_suite(suite_raw, block.where, profile)
+    if "suite" in raw:
+        check_names(raw, block.where)
+        # what a user runs: parameters, hyperparameters, schedules, windows, compatibility, every profile
+        path = tmp_path / "snippet.toml"
+        path.write_text(block.text, encoding="utf-8")
+        result = run_cli("validate", str(path))
+        assert result.returncode == 0, f"{block.where}: synbench validate refuses it:\n{result.stderr}"
+
+
+def test_the_docs_have_toml_snippets():
+    assert any(block.path.name == "suites.md" and not block.invalid for block in BLOCKS)
+    assert any(block.invalid for block in BLOCKS), "no deliberately invalid example is checked"
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=[block.where for block in BLOCKS])
+def test_toml_snippet(block: Block, tmp_path: Path):
+    if block.invalid:
+        with pytest.raises((tomllib.TOMLDecodeError, SynbenchError, AssertionError)):
+            validate(block, tmp_path)
+        return
+    try:
+        validate(block, tmp_path)
+    except (tomllib.TOMLDecodeError, SynbenchError) as exc:
+        pytest.fail(f"{block.where}: the ```toml block is not valid: {exc}")
+
+
+def test_merge_over_the_minimal_suite():
+    assert parse_suite(MINIMAL_SUITE, "minimal").algorithms["sac"].hyperparameters == {}
+    merged = as_suite({"evaluation": {"rollouts": 4}, "algorithms": {"td3": {}}})
+    assert set(merged["algorithms"]) == {"sac", "td3"} and merged["evaluation"] == {"rollouts": 4}
+    with pytest.raises(SynbenchError, match=r"evaluation\.rolouts: unknown key"):
+        parse_suite(as_suite({"evaluation": {"rolouts": 4}}), "fragment")
+
+
+def test_blocks_are_found_with_their_line_and_marker(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "REPO", tmp_path)
+    page = tmp_path / "page.md"
+    page.write_text(
+        "text\n\n```toml\na = 1\n```\n\n" + INVALID_MARKER + "\n```toml\nb = [\n```\n```bash\nx\n```\n"
+    )
+    found = toml_blocks(page)
+    assert [(b.line, b.text, b.invalid) for b in found] == [(3, "a = 1\n", False), (8, "b = [\n", True)]
+
+
+def test_the_metric_tables_of_docs_metrics_md_are_the_registry():
+    """docs/metrics.md holds `synbench metrics --markdown` of the first-party metrics, verbatim."""
+    text = (REPO / "docs" / "metrics.md").read_text(encoding="utf-8")
+    block = re.search(r"<!-- metrics-table:start -->\n(.*?)<!-- metrics-table:end -->", text, re.S)
+    assert block, "docs/metrics.md lacks the <!-- metrics-table:start/end --> markers"
+    generated = run_cli("metrics", "--markdown", env={"SYNBENCH_LOAD_PLUGINS": ""})
+    assert generated.returncode == 0, generated.stderr
+    assert block.group(1) == generated.stdout, (
+        "docs/metrics.md's metric tables differ from the registry; regenerate them with "
+        "`SYNBENCH_LOAD_PLUGINS= synbench metrics --markdown`"
+    )
+
+
+def _plugin_example(name: str) -> dict[str, Any]:
+    """Execute the Python block after ``<!-- plugin-example: NAME -->`` in docs/plugins.md; its namespace."""
+    text = (REPO / "docs" / "plugins.md").read_text(encoding="utf-8")
+    found = re.search(rf"<!-- plugin-example: {re.escape(name)} -->\n```python\n(.*?)```", text, re.S)
+    assert found, f"docs/plugins.md lacks the plugin example {name!r}"
+    namespace: dict[str, Any] = {"__name__": f"docs_example_{name.replace('-', '_')}"}
+    exec(compile(found.group(1), f"docs/plugins.md:{name}", "exec"), namespace)
+    return namespace
+
+
+def test_the_worked_algorithm_example_of_docs_plugins_md_passes_the_conformance_check():
+    from synbench import InvalidParameterError
+    from synbench.plugins import create_plugin_manager
+    from synbench.testing import FakeAgent, check_algorithm
+
+    hill_climb = _plugin_example("hill-climb")["HillClimb"]()
+    # 0 (untrained), mid-episode steps (episodes are 100 steps) and the end
+    schedule = (0, 50, 130, 250)
+    assert check_algorithm(hill_climb, FakeAgent(), checkpoints=schedule) == list(schedule)
+    halfcheetah = create_plugin_manager().agents.get("halfcheetah")
+    assert check_algorithm(hill_climb, halfcheetah, {}, checkpoints=(120, 240)) == [120, 240]
+    with pytest.raises(InvalidParameterError, match="episode_steps"):
+        hill_climb.resolve_hyperparameters({"episode_steps": "100"})
