@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import copy
 import re
 import sys
 from dataclasses import dataclass
@@ -21,7 +20,7 @@ import pytest
 from conftest import REPO, run_cli
 
 from synbench.errors import SynbenchError
-from synbench.suite import parse_suite
+from synbench.suite import _deep_merge, parse_suite
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -76,20 +75,9 @@ DOCS = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
 BLOCKS = [block for path in DOCS for block in toml_blocks(path)]
 
 
-def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    """``override`` deep-merged over ``base`` (tables merge, everything else replaces)."""
-    merged = copy.deepcopy(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = merge(merged[key], value)
-        else:
-            merged[key] = copy.deepcopy(value)
-    return merged
-
-
 def as_suite(raw: dict[str, Any]) -> dict[str, Any]:
     """A fragment merged over :data:`MINIMAL_SUITE`; a whole suite unchanged."""
-    return raw if "suite" in raw else merge(MINIMAL_SUITE, raw)
+    return raw if "suite" in raw else _deep_merge(MINIMAL_SUITE, raw)
 
 
 def check_names(raw: dict[str, Any], where: str) -> None:
