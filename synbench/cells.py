@@ -9,7 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 from synbench.api import (
@@ -66,6 +66,10 @@ class Cell:
         settings: how each checkpoint is evaluated (the agent's window with the suite's overrides).
         performance: the agent's performance kind.
         device: torch device.
+        actuators: actuator names in action order (``AgentInfo.actuator_names``; spatial-synergy labels).
+        joint_pairs: the agent's named joint pairs as indices into ``actuators`` (e.g. ``gait_phase``).
+        dt: seconds per env step.
+        sweep: ``(parameter, value)`` if this configuration is one value of a suite's sweep, else ``None``.
     """
 
     id: str
@@ -79,6 +83,10 @@ class Cell:
     settings: EvaluationSettings
     performance: str = "distance"
     device: str = "cpu"
+    actuators: tuple[str, ...] = ()
+    joint_pairs: dict[str, tuple[int, int]] = field(default_factory=dict)
+    dt: float | None = None
+    sweep: tuple[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (the store's ``spec_json``)."""
@@ -101,17 +109,27 @@ def _cell_id(label: str, algorithm: str, seed: int, payload: Mapping[str, Any]) 
     return f"{safe}-{algorithm}-s{seed}-{digest}"
 
 
-def agent_configurations(suite: Suite) -> list[tuple[str, str | None, dict[str, Any]]]:
-    """(agent name, label, given params) for every agent entry and sweep value, in suite order."""
-    configs: list[tuple[str, str | None, dict[str, Any]]] = []
+@dataclass(frozen=True)
+class AgentConfiguration:
+    """One agent configuration of a suite: an ``[[agents]]`` entry, or one value of its sweep."""
+
+    name: str
+    label: str | None
+    params: dict[str, Any]
+    sweep: tuple[str, Any] | None = None
+
+
+def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
+    """Every agent entry and sweep value, in suite order."""
+    configs: list[AgentConfiguration] = []
     for entry in suite.agents:
         if entry.sweep is None:
-            configs.append((entry.name, entry.label, dict(entry.params)))
+            configs.append(AgentConfiguration(entry.name, entry.label, dict(entry.params)))
             continue
         for value in entry.sweep.values:
             params = {**entry.params, entry.sweep.param: value}
             label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
-            configs.append((entry.name, label, params))
+            configs.append(AgentConfiguration(entry.name, label, params, (entry.sweep.param, value)))
     return configs
 
 
@@ -167,7 +185,8 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
     # the id hashes the suite's own tables, so ids stay stable however the settings are represented
     evaluation_table = suite.evaluation.model_dump()
     cells = []
-    for index, (agent_name, label, given) in enumerate(agent_configurations(suite)):
+    for index, config in enumerate(agent_configurations(suite)):
+        agent_name, label, given = config.name, config.label, config.params
         agent = plugins.agents.get(agent_name)
         where = f"{source}: agents[{index}] ('{agent_name}')"
         try:
@@ -179,6 +198,8 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         settings = evaluation_settings(suite.evaluation, info)
         _check_window(settings, where)
         label = label or _label(agent_name, params, given)
+        names = list(info.joint_names)
+        pairs = {key: (names.index(a), names.index(b)) for key, (a, b) in info.joint_pairs.items()}
         for algo_name in chosen:
             _check_compatible(plugins, algo_name, agent, info, params, where)
             hyper = hyperparameters[algo_name]
@@ -207,6 +228,10 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                         settings=settings,
                         performance=info.performance,
                         device=suite.training.device,
+                        actuators=tuple(info.actuator_names),
+                        joint_pairs=pairs,
+                        dt=info.dt,
+                        sweep=config.sweep,
                     )
                 )
     return cells

@@ -101,7 +101,9 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
     return {
         "schema": REPORT_SCHEMA,
         "schema_version": REPORT_SCHEMA_VERSION,
-        "suite": {k: run["suite"].get(k) for k in ("suite", "profile", "seeds", "training", "evaluation")},
+        "suite": {
+            k: run["suite"].get(k) for k in ("suite", "profile", "seeds", "agents", "training", "evaluation")
+        },
         "provenance": run["provenance"],
         "test": test,
         "units": {d.name: d.unit for d in definitions},

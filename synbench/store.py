@@ -465,6 +465,8 @@ class Store:
             spec = json.loads(cell.pop("spec"))
             cell["performance"] = spec.get("performance", "distance")
             cell["checkpoint_schedule"] = spec.get("checkpoints", [])
+            for key, empty in (("actuators", []), ("joint_pairs", {}), ("dt", None), ("sweep", None)):
+                cell[key] = spec.get(key, empty)  # recorded since schema 2
             by_id[cell["id"]] = cell
         order = cell_ids if cell_ids is not None else sorted(by_id)
         return [by_id[c] for c in order if c in by_id]
