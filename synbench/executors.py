@@ -4,9 +4,42 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import threading
+import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
+
+PARENT_POLL_SECONDS = 0.2
+"""How often a worker checks that its parent is alive where the OS cannot tell it (non-Linux)."""
+
+
+def die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: end this worker as soon as the process that started it is gone.
+
+    A worker must never outlive its ``synbench run``: once the parent is killed (SIGKILL included) its
+    results-directory lock is released, and a worker still training would write checkpoints that a
+    resumed run is writing too. On Linux the kernel kills the worker with the parent
+    (``PR_SET_PDEATHSIG``); everywhere, a daemon thread also polls the parent pid and exits the worker
+    when it changes.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+    if os.getppid() != parent_pid:  # the parent died before the kernel was told
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_POLL_SECONDS)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="synbench-parent-watch").start()
 
 
 def threads_per_worker(workers: int, cores: int | None = None) -> int:
@@ -16,7 +49,10 @@ def threads_per_worker(workers: int, cores: int | None = None) -> int:
 
 
 class LocalExecutor:
-    """Runs cells in this process (``workers == 1``) or in a pool of spawned processes."""
+    """Runs cells in this process (``workers == 1``) or in a pool of spawned processes.
+
+    Pool workers die with this process (:func:`die_with_parent`), whatever kills it.
+    """
 
     name = "local"
     description = "this machine: in-process for one worker, a spawn-based process pool for more"
@@ -28,7 +64,12 @@ class LocalExecutor:
                 yield function(item)
             return
         context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=context) as pool:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(items)),
+            mp_context=context,
+            initializer=die_with_parent,
+            initargs=(os.getpid(),),
+        ) as pool:
             futures = [pool.submit(function, item) for item in items]
             for future in as_completed(futures):
                 yield future.result()

@@ -163,24 +163,9 @@ def test_smoke_profile_with_sac_and_td3_and_two_workers(tmp_path):
         assert fsa["p_value"] is not None and 0.0 <= fsa["p_value"] <= 1.0
 
 
+# Ctrl-C, SIGTERM and SIGKILL of a 2-worker run: tests/test_faults.py (deterministic: a gated algorithm
+# holds every cell mid-run until the signal has landed).
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(pytest.main([__file__, "-v"]))
-
-
-def test_ctrl_c_stops_at_once_keeps_finished_work_and_resumes(tmp_path):
-    out = tmp_path / "interrupted"
-    command = [*SYNBENCH, "run", TINY, "--seeds", "2", "--out", str(out), "--workers", "2", "--quiet"]
-    process = subprocess.Popen(
-        command, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
-    )
-    assert wait_for_a_checkpoint(out, process) >= 1, process.stderr.read()
-    process.send_signal(signal.SIGINT)
-    started = time.monotonic()
-    _, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130 and time.monotonic() - started < 30
-    assert "re-run the same command to resume" in stderr and "Traceback" not in stderr
-    resumed = run_cli("run", TINY, "--seeds", "2", "--out", str(out), "--quiet")
-    assert resumed.returncode == 0, resumed.stderr
-    store = Store.open(out)
-    assert {c["status"] for c in store.cells()} == {"done"}
-    store.close()

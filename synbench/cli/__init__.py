@@ -7,6 +7,7 @@ User mistakes (the :class:`~synbench.errors.SynbenchError` family) are caught in
 from __future__ import annotations
 
 import sys
+import threading
 
 import typer
 from rich.console import Console
@@ -58,7 +59,21 @@ def _add_plugin_commands() -> None:
 _add_commands()
 
 
-def _stop_after_interrupt() -> None:
+TERMINATED = 128 + 15
+
+
+def _terminate_on_sigterm() -> None:
+    """SIGTERM (``kill``, a cluster scheduler, ``timeout``) stops a run like Ctrl-C, with exit code 143."""
+    import signal
+
+    def stop(signum: int, frame: object) -> None:
+        _stop_after_interrupt(TERMINATED, "terminated")
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, stop)
+
+
+def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
     """Ctrl-C: stop worker processes and exit at once (130); finished cells and checkpoints are stored.
 
     Cells run in a background thread (and worker processes); waiting for them at interpreter exit could
@@ -76,15 +91,16 @@ def _stop_after_interrupt() -> None:
     if getattr(tracker, "_pid", None):
         os.kill(tracker._pid, 9)
     err_console.print(
-        "interrupted: finished cells are kept in the store; re-run the same command to resume", soft_wrap=True
+        f"{what}: finished cells are kept in the store; re-run the same command to resume", soft_wrap=True
     )
     sys.stderr.flush()
     sys.stdout.flush()
-    os._exit(130)
+    os._exit(code)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point: run the app; print user errors cleanly with exit code 2."""
+    _terminate_on_sigterm()
     try:
         if argv is None or argv[:1] not in (["--help"], ["--version"]):
             _add_plugin_commands()

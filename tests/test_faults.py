@@ -1,0 +1,165 @@
+"""Killing a run: SIGKILL / SIGTERM / SIGINT of the parent of a 2-worker run, then resume.
+
+Deterministic whatever the machine's speed: the cells use a gated fake algorithm that, after its
+first checkpoint, waits while a gate file exists, so every signal lands mid-run; removing the gate lets
+a resumed run finish.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sqlite3
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+from conftest import REPO, SYNBENCH, make_plugin_dist, run_cli
+
+GATED_PLUGIN = """
+import os, time
+from pathlib import Path
+
+from synbench import hookimpl
+from synbench.testing import FakeAgent, FakeAlgorithm
+
+
+class GatedAlgorithm(FakeAlgorithm):
+    # FakeAlgorithm that holds after its first checkpoint while $SYNBENCH_TEST_GATE exists
+
+    def train(self, context):
+        gate = Path(os.environ["SYNBENCH_TEST_GATE"])
+        calls, evaluate = [], context.on_checkpoint
+
+        def on_checkpoint(step, policy):
+            evaluate(step, policy)
+            calls.append(step)
+            while len(calls) == 1 and gate.exists():
+                time.sleep(0.05)
+
+        context.on_checkpoint = on_checkpoint
+        super().train(context)
+
+
+@hookimpl
+def register_agents(register):
+    register(FakeAgent())
+
+
+@hookimpl
+def register_algorithms(register):
+    register(GatedAlgorithm(name="gated", description="holds at its first checkpoint while a gate exists"))
+"""
+
+SUITE = """
+seeds = 2
+
+[suite]
+name = "faults"
+
+[[agents]]
+name = "fake"
+sweep = { param = "joints", values = [2, 3] }
+
+[algorithms.gated]
+
+[training]
+steps = 300
+checkpoints = 3
+
+[evaluation]
+rollouts = 4
+steps = 80
+"""
+
+
+@pytest.fixture
+def setup(tmp_path):
+    site = make_plugin_dist(
+        tmp_path / "site", "synbench-gated", {"synbench_gated": GATED_PLUGIN}, {"gated": "synbench_gated"}
+    )
+    suite = tmp_path / "faults.toml"
+    suite.write_text(SUITE)
+    gate = tmp_path / "gate"
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(filter(None, [str(site), os.environ.get("PYTHONPATH")])),
+        "SYNBENCH_TEST_GATE": str(gate),
+    }
+    return suite, gate, env
+
+
+def _group_alive(pgid: int) -> list[int]:
+    """Pids of live (non-zombie) processes in process group ``pgid``."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+def _stored_checkpoints(out: Path) -> int:
+    with sqlite3.connect(out / "synbench.db", timeout=30) as db:
+        return db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
+
+
+def _start(suite: Path, out: Path, env: dict, gate: Path) -> subprocess.Popen:
+    gate.touch()
+    command = [*SYNBENCH, "run", str(suite), "--out", str(out), "--workers", "2", "--quiet"]
+    process = subprocess.Popen(
+        command,
+        cwd=REPO,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            pytest.fail(f"the run ended before the signal: {process.stderr.read()}")
+        if (out / "synbench.db").exists():
+            try:
+                if _stored_checkpoints(out) >= 2:  # both workers hold at their first checkpoint
+                    return process
+            except sqlite3.OperationalError:
+                pass
+        time.sleep(0.1)
+    pytest.fail("no checkpoint within 120 s")
+
+
+def _run_metrics(out: Path) -> dict:
+    result = run_cli("report", str(out), "--format", "json")
+    assert result.returncode == 0, result.stderr
+    return {c["id"]: c["run_metrics"] for c in json.loads(result.stdout)["cells"]}
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT])
+def test_killing_the_parent_stops_every_worker_and_a_resume_equals_an_uninterrupted_run(setup, tmp_path, sig):
+    suite, gate, env = setup
+    out = tmp_path / "killed"
+    process = _start(suite, out, env, gate)
+    before = _stored_checkpoints(out)
+    os.kill(process.pid, sig)  # the parent only: its workers must notice by themselves
+    _, stderr = process.communicate(timeout=60)
+    expected = {signal.SIGKILL: -signal.SIGKILL, signal.SIGTERM: 143, signal.SIGINT: 130}[sig]
+    assert process.returncode == expected, stderr
+    if sig != signal.SIGKILL:
+        assert "re-run the same command to resume" in stderr and "Traceback" not in stderr
+    gate.unlink()  # a surviving worker would now go on and write its remaining checkpoints
+    time.sleep(5)
+    assert _group_alive(process.pid) == [], "workers outlived their parent"
+    assert _stored_checkpoints(out) == before, "something was written after the parent died"
+
+    resumed = run_cli("run", str(suite), "--out", str(out), "--workers", "2", "--quiet", env=env)
+    assert resumed.returncode == 0, resumed.stderr
+    straight = run_cli("run", str(suite), "--out", str(tmp_path / "straight"), "--quiet", env=env)
+    assert straight.returncode == 0, straight.stderr
+    assert _run_metrics(out) == _run_metrics(tmp_path / "straight")
