@@ -53,10 +53,12 @@ from synbench.parameter_kinds import number as check_number
 from synbench.parameter_kinds import string as check_str
 from synbench.randomness import env_rng_owners, preserved_random_state
 from synbench.rollout import RolloutBatch
+from synbench.studies import REGIONS, region
 
 __all__ = [
     "PARAMETER_KINDS",
     "REDUCTIONS",
+    "REGIONS",
     "SIGNALS_KEY",
     "Agent",
     "AgentInfo",
@@ -95,6 +97,7 @@ __all__ = [
     "hyperparameter_defaults",
     "parameter",
     "preserved_random_state",
+    "region",
     "resolve_hyperparameters",
     "resolve_parameters",
 ]

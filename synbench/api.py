@@ -24,6 +24,8 @@ key                    shape       meaning
 ``forward_velocity``   ()          forward (x) velocity of the root after the step (m/s)
 ``task_error``         (E,)        optional: tracking error vector, e.g. fingertip − target (m)
 ``contacts``           (C,)        optional: foot contacts (1.0 = touching)
+``tracked_point``      (3,)        optional: world position of the tracked point, e.g. fingertip (m)
+``target``             (3,)        optional: world position of the target it tracks (m)
 =====================  ==========  ============================================================
 
 ``env.reset()`` should also return ``info[SIGNALS_KEY] = {"qpos": (J,)}``, the joint angles at reset,
@@ -51,7 +53,7 @@ SIGNALS_KEY = "synbench"
 """Key of the per-step signal dict in the ``info`` that an agent's env returns from ``step``."""
 
 REQUIRED_SIGNALS = ("ctrl", "actuator_force", "actuator_velocity", "work", "qpos", "forward_velocity")
-OPTIONAL_SIGNALS = ("task_error", "contacts")
+OPTIONAL_SIGNALS = ("task_error", "contacts", "tracked_point", "target")
 
 Direction = Literal["higher", "lower", "neither"]
 
@@ -336,7 +338,7 @@ class TrainContext:
         seed: the cell's seed; the algorithm seeds its own RNGs (numpy, torch, env) from it.
         hyperparameters: resolved hyperparameters (defaults merged with the suite's).
         workdir: a scratch directory that belongs to this cell.
-        num_threads: CPU threads the algorithm may use (workers × threads never exceeds the cores).
+        num_threads: CPU threads the algorithm may use (1 unless ``synbench run --threads`` says more).
         device: ``"cpu"`` or a torch device string.
         on_checkpoint: the callback.
     """
@@ -459,6 +461,10 @@ class EvaluationSettings:
             ``"energy_ref"`` or ``"energy_index"``.
         seed: seed offset of the evaluation envs; rollout r of training seed s resets with
             ``seed + 1000·s + r`` (independent of training).
+        degenerate_spread: a checkpoint whose rollouts differ by less than this relative spread
+            (:func:`synbench.metrics.synergy.rollout_spread`) is flagged as degenerate.
+        batched_rollouts: collect the R rollouts in lockstep, one ``act_batch`` call per step, for a
+            policy that has it (see :mod:`synbench.collector`).
     """
 
     rollouts: int
@@ -474,6 +480,8 @@ class EvaluationSettings:
     exclude_flagged: bool
     energy_measure: Literal["energy", "energy_ref", "energy_index"] = "energy"
     seed: int = 1_000_003
+    degenerate_spread: float = 1e-3
+    batched_rollouts: bool = False
 
 
 @runtime_checkable
@@ -496,6 +504,8 @@ class Metric(Protocol):
             checkpoint's. ``()`` declares no run-level value.
         direction_by_task / label_by_task: overrides of ``direction`` / ``label`` per performance kind
             (``"distance"``, ``"tracking_rms"``, ``"height_rms"``).
+        check_tolerance: the default tolerance rule of ``synbench check`` (docs/ci.md) for all its
+            run-level values, e.g. ``"abs:0.5"``, or a mapping run-level name → rule.
     """
 
     name: str

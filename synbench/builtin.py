@@ -5,7 +5,13 @@ from __future__ import annotations
 from synbench.executors import LocalExecutor, RayExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.standard_metrics import STANDARD_METRICS
-from synbench.synergy_analysis import FLAGGED, SPATIAL_SURFACE_AREA, SURFACE_AREA, WINDOW_LENGTH
+from synbench.synergy_analysis import (
+    FLAGGED,
+    ROLLOUT_SPREAD,
+    SPATIAL_SURFACE_AREA,
+    SURFACE_AREA,
+    WINDOW_LENGTH,
+)
 
 _BY_NAME = {metric.name: metric for metric in STANDARD_METRICS}
 METRIC_ORDER = (
@@ -16,6 +22,7 @@ METRIC_ORDER = (
     *(_BY_NAME[name] for name in ("joint_correlation", "gait_phase", "return")),
     FLAGGED,
     WINDOW_LENGTH,
+    ROLLOUT_SPREAD,
 )
 """Registration order = the order of leaderboard columns (a plugin's metrics follow these)."""
 

@@ -20,9 +20,13 @@ from synbench.api import (
     checked_schedule,
     resolve_parameters,
 )
-from synbench.errors import InvalidParameterError, SuiteError
+from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError
 from synbench.plugins import Plugins
 from synbench.suite import Evaluation, Suite, Training
+
+MAX_CELLS = 100_000
+"""Most cells one suite may expand into (configurations × algorithms × seeds), so that a mistyped count
+is refused instead of filling memory with cells."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +74,7 @@ class Cell:
         joint_pairs: the agent's named joint pairs as indices into ``actuators`` (e.g. ``gait_phase``).
         dt: seconds per env step.
         sweep: ``(parameter, value)`` if this configuration is one value of a suite's sweep, else ``None``.
+        keep_models: ``training.keep_models``, which model files the run keeps (not part of the id).
     """
 
     id: str
@@ -87,6 +92,7 @@ class Cell:
     joint_pairs: dict[str, tuple[int, int]] = field(default_factory=dict)
     dt: float | None = None
     sweep: tuple[str, Any] | None = None
+    keep_models: str = "all"
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (the store's ``spec_json``)."""
@@ -117,19 +123,28 @@ class AgentConfiguration:
     label: str | None
     params: dict[str, Any]
     sweep: tuple[str, Any] | None = None
+    training: Training | None = None
+    """The entry's training (its own ``training`` table over the suite's); ``None``: the suite's."""
+    entry: int = 0
+    """Index of the ``[[agents]]`` entry."""
 
 
 def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
     """Every agent entry and sweep value, in suite order."""
     configs: list[AgentConfiguration] = []
-    for entry in suite.agents:
+    for index, entry in enumerate(suite.agents):
+        training = suite.training_for(index) if entry.training is not None else None
         if entry.sweep is None:
-            configs.append(AgentConfiguration(entry.name, entry.label, dict(entry.params)))
+            configs.append(
+                AgentConfiguration(entry.name, entry.label, dict(entry.params), None, training, index)
+            )
             continue
         for value in entry.sweep.values:
             params = {**entry.params, entry.sweep.param: value}
             label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
-            configs.append(AgentConfiguration(entry.name, label, params, (entry.sweep.param, value)))
+            configs.append(
+                AgentConfiguration(entry.name, label, params, (entry.sweep.param, value), training, index)
+            )
     return configs
 
 
@@ -157,7 +172,23 @@ def evaluation_settings(evaluation: Evaluation, info: AgentInfo) -> EvaluationSe
         exclude_flagged=evaluation.exclude_flagged,
         energy_measure=evaluation.energy_measure,
         seed=evaluation.seed,
+        degenerate_spread=evaluation.degenerate_spread,
+        batched_rollouts=evaluation.batched_rollouts,
     )
+
+
+ADDED_EVALUATION_KEYS = {"degenerate_spread": 1e-3, "batched_rollouts": False}
+"""``[evaluation]`` keys added after synbench 0.1.0, with their defaults: they enter a cell's id only when a
+suite sets them to another value, so the ids (and stored results) of existing suites stay valid."""
+
+
+def id_evaluation_table(evaluation: Evaluation) -> dict[str, Any]:
+    """The ``[evaluation]`` table as a cell id hashes it (see :data:`ADDED_EVALUATION_KEYS`)."""
+    table = evaluation.model_dump()
+    for key, default in ADDED_EVALUATION_KEYS.items():
+        if table.get(key) == default:
+            del table[key]
+    return table
 
 
 def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | None = None) -> list[Cell]:
@@ -172,23 +203,45 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         SynbenchError: for unknown names, invalid parameters, a schedule an algorithm cannot
             checkpoint on, or an algorithm that cannot drive an agent.
     """
-    source = f"suite '{suite.suite.name}'"
+    source = suite.source
     chosen = _chosen_algorithms(suite, plugins, algorithms)
     hyperparameters = {name: _resolve_hyperparameters(plugins, suite, name) for name in chosen}
-    schedules = {}
-    for name, hyper in hyperparameters.items():
-        algorithm = plugins.algorithms.get(name)
-        schedules[name] = Schedule.for_algorithm(algorithm, suite.training)
-        _check_schedule(algorithm, suite, name, hyper)
-    for metric in suite.metrics:
-        plugins.metrics.get(metric)
+    schedules: dict[tuple[str, Training], Schedule] = {}
+
+    def schedule_for(name: str, training: Training, where: str) -> Schedule:
+        if (name, training) not in schedules:
+            algorithm = plugins.algorithms.get(name)
+            _check_schedule(algorithm, suite, name, hyperparameters[name], training, where)
+            schedules[name, training] = Schedule.for_algorithm(algorithm, training)
+        return schedules[name, training]
+
+    for name in chosen:
+        schedule_for(name, suite.training, "training")
+    for position, metric in enumerate(suite.metrics):
+        try:
+            plugins.metrics.get(metric)
+        except UnknownNameError as exc:
+            raise SuiteError(f"{source}: metrics[{position}]: {exc}") from None
+    configurations = agent_configurations(suite)
+    count = len(configurations) * len(chosen) * len(suite.seed_list())
+    if count > MAX_CELLS:
+        raise SuiteError(
+            f"{source}: the suite expands into {count:,} cells ({len(configurations)} agent configurations "
+            f"× {len(chosen)} algorithms × {len(suite.seed_list())} seeds), more than {MAX_CELLS:,}; use "
+            "fewer seeds or sweep values, or split the suite"
+        )
+    labels: dict[str, tuple[str, tuple[Any, ...]]] = {}
     # the id hashes the suite's own tables, so ids stay stable however the settings are represented
-    evaluation_table = suite.evaluation.model_dump()
+    evaluation_table = id_evaluation_table(suite.evaluation)
     cells = []
-    for index, config in enumerate(agent_configurations(suite)):
+    for config in configurations:
         agent_name, label, given = config.name, config.label, config.params
-        agent = plugins.agents.get(agent_name)
-        where = f"{source}: agents[{index}] ('{agent_name}')"
+        training = config.training or suite.training
+        try:
+            agent = plugins.agents.get(agent_name)
+        except UnknownNameError as exc:
+            raise SuiteError(f"{source}: agents[{config.entry}].name: {exc}") from None
+        where = f"{source}: agents[{config.entry}] ('{agent_name}')"
         try:
             params = resolve_parameters(agent.parameters(), given, where)
             info = agent.info(params)  # may refuse a combination of individually valid values
@@ -198,22 +251,25 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         settings = evaluation_settings(suite.evaluation, info)
         _check_window(settings, where)
         label = label or _label(agent_name, params, given)
+        _check_unique(config, label, params, training, labels, source)
         names = list(info.joint_names)
         pairs = {key: (names.index(a), names.index(b)) for key, (a, b) in info.joint_pairs.items()}
         for algo_name in chosen:
             _check_compatible(plugins, algo_name, agent, info, params, where)
             hyper = hyperparameters[algo_name]
+            schedule = schedule_for(algo_name, training, f"agents[{config.entry}].training")
             for seed in suite.seed_list():
+                # an entry without its own training hashes exactly what it always did (the suite's)
                 payload = {
                     "agent": agent_name,
                     "params": params,
                     "algorithm": algo_name,
                     "hyper": hyper,
                     "seed": seed,
-                    "steps": suite.training.steps,
-                    "schedule": suite.training.schedule(),
+                    "steps": training.steps,
+                    "schedule": training.schedule(),
                     "evaluation": evaluation_table,
-                    "device": suite.training.device,
+                    "device": training.device,
                 }
                 cells.append(
                     Cell(
@@ -224,31 +280,79 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                         algorithm=algo_name,
                         hyperparameters=hyper,
                         seed=seed,
-                        schedule=schedules[algo_name],
+                        schedule=schedule,
                         settings=settings,
                         performance=info.performance,
-                        device=suite.training.device,
+                        device=training.device,
                         actuators=tuple(info.actuator_names),
                         joint_pairs=pairs,
                         dt=info.dt,
                         sweep=config.sweep,
+                        keep_models=training.keep_models,
                     )
                 )
     return cells
+
+
+def _where(config: AgentConfiguration) -> str:
+    """``agents[i]``, with the sweep value of a swept configuration."""
+    where = f"agents[{config.entry}]"
+    if config.sweep is not None:
+        where += f" (sweep {config.sweep[0]} = {config.sweep[1]!r})"
+    return where
+
+
+def _check_unique(
+    config: AgentConfiguration,
+    label: str,
+    params: Mapping[str, Any],
+    training: Training,
+    labels: dict[str, tuple[str, tuple[Any, ...]]],
+    source: str,
+) -> None:
+    """Refuse a label given twice: the same configuration twice, or two configurations in one table row.
+
+    The same configuration under two labels stays valid (e.g. one robot in two sweeps of a study).
+    """
+    where = _where(config)
+    key = (config.name, json.dumps(params, sort_keys=True, default=str), training)
+    if label in labels:
+        first, first_key = labels[label]
+        if first_key == key and config.sweep is not None and first == where:
+            raise SuiteError(
+                f"{source}: agents[{config.entry}].sweep.values: the value {config.sweep[1]!r} is given "
+                "twice, so both would be the same cells; remove one of them"
+            )
+        if first_key == key:
+            raise SuiteError(
+                f"{source}: {where}: repeats {first} (label '{label}', agent '{config.name}' with the same "
+                "parameters and training), so both would be the same cells; remove one of them"
+            )
+        raise SuiteError(
+            f"{source}: {where}: label '{label}' is already the label of {first}, a different "
+            "configuration (their results would merge into one row); give each entry its own label"
+        )
+    labels[label] = (where, key)
 
 
 def _chosen_algorithms(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | None) -> list[str]:
     chosen = list(suite.algorithms) if not algorithms else list(dict.fromkeys(algorithms))
     for name in chosen:
         if name not in suite.algorithms:
-            plugins.algorithms.get(name)  # unknown everywhere: "did you mean" from the registry
+            try:
+                plugins.algorithms.get(name)  # unknown everywhere: "did you mean" from the registry
+            except UnknownNameError as exc:
+                raise SuiteError(f"{suite.source}: --algo {name}: {exc}") from None
             raise SuiteError(
-                f"suite '{suite.suite.name}': algorithm '{name}' is not listed in the suite's [algorithms]; "
-                f"it lists {', '.join(suite.algorithms)}. Add [algorithms.{name}] to the suite file to run "
-                "it."
+                f"{suite.source}: --algo {name}: algorithm '{name}' is not listed in the suite's "
+                f"[algorithms]; it lists {', '.join(suite.algorithms)}. Add [algorithms.{name}] to the "
+                "suite file to run it."
             )
     for name in suite.algorithms:
-        plugins.algorithms.get(name)
+        try:
+            plugins.algorithms.get(name)
+        except UnknownNameError as exc:
+            raise SuiteError(f"{suite.source}: algorithms.{name}: {exc}") from None
     return chosen
 
 
@@ -257,21 +361,25 @@ def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> 
     try:
         return plugins.algorithms.get(algo_name).resolve_hyperparameters(given)
     except InvalidParameterError as exc:
-        raise SuiteError(
-            f"suite '{suite.suite.name}': algorithms.{algo_name}.hyperparameters: {exc}"
-        ) from None
+        raise SuiteError(f"{suite.source}: algorithms.{algo_name}.hyperparameters: {exc}") from None
 
 
-def _check_schedule(algorithm: Algorithm, suite: Suite, algo_name: str, hyper: dict[str, Any]) -> None:
+def _check_schedule(
+    algorithm: Algorithm,
+    suite: Suite,
+    algo_name: str,
+    hyper: dict[str, Any],
+    training: Training,
+    where: str = "training",
+) -> None:
     """Ask an algorithm that has constraints on the schedule (e.g. PPO iterations) whether it fits."""
     problem = getattr(algorithm, "schedule_problem", None)
     if problem is None or not algorithm.needs_training:
         return
-    reason = problem(suite.training.schedule(), hyper)
+    reason = problem(training.schedule(), hyper)
     if reason:
         raise SuiteError(
-            f"suite '{suite.suite.name}': training: algorithm '{algo_name}' cannot checkpoint on "
-            f"this schedule: {reason}"
+            f"{suite.source}: {where}: algorithm '{algo_name}' cannot checkpoint on this schedule: {reason}"
         )
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from synbench.metric_table import RunMetricDefinition, run_definitions_from_dicts
 from synbench.metrics import stats
 from synbench.store import Store
+from synbench.studies import build_studies
 
 REPORT_SCHEMA = "synbench.report"
 REPORT_SCHEMA_VERSION = 1
@@ -110,6 +111,7 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         "metrics": [d.as_dict() for d in definitions],
         "checkpoint_metrics": run["metric_table"].get("checkpoint", []),
         "tables": tables,
+        "studies": build_studies(cell_entries, [d.as_dict() for d in definitions]),
         "cells": cell_entries,
     }
 

@@ -15,6 +15,8 @@ field                   shape         unit / meaning
 ``reward``              (R, T)        env reward
 ``task_error``          (R, T, E)     m, optional tracking error vectors
 ``contacts``            (R, T, C)     optional foot contacts
+``tracked_point``       (R, T, 3)     m, optional world position of the tracked point (fingertip)
+``target``              (R, T, 3)     m, optional world position of its target
 ======================  ============  =======================================================
 """
 
@@ -27,7 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-_OPTIONAL = ("task_error", "contacts")
+from synbench.store import honour_umask
+
+_OPTIONAL = ("task_error", "contacts", "tracked_point", "target")
 
 
 @dataclass
@@ -49,6 +53,8 @@ class RolloutBatch:
     dt: float
     task_error: np.ndarray | None = None
     contacts: np.ndarray | None = None
+    tracked_point: np.ndarray | None = None
+    target: np.ndarray | None = None
 
     @property
     def n_rollouts(self) -> int:
@@ -75,6 +81,7 @@ class RolloutBatch:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as handle:
+                honour_umask(tmp, handle.fileno())  # mkstemp makes 0600; shared storage needs the umask's
                 np.savez_compressed(handle, **arrays)
             os.replace(tmp, path)
         except BaseException:

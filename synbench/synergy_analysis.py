@@ -24,8 +24,8 @@ class CheckpointAnalysis:
 
     Attributes:
         window: (start, length) of the synergy window, in env steps.
-        metrics: ``sa``, ``spatial_sa`` (``None`` where undefined), ``window_length`` (steps) and
-            ``flagged`` (1.0 or 0.0).
+        metrics: ``sa``, ``spatial_sa`` (``None`` where undefined), ``window_length`` (steps),
+            ``rollout_spread`` (``None`` for a flat signal) and ``flagged`` (1.0 or 0.0).
         curves: ``spatiotemporal_r2`` (K,), ``spatial_r2`` (J,), ``spatial_loadings`` (J,).
         flag_reason: why the checkpoint is flagged near-static, or ``None``.
     """
@@ -42,7 +42,9 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     A checkpoint is flagged when rollout 0 of a running task covers less than ``static_distance``
     metres, or when the windowed source signal barely moves (mean over joints and rollouts of the
     temporal standard deviation below ``static_signal_std``): a flat signal is trivially easy to
-    reconstruct and scores a misleadingly high synergy level (thesis §5.3).
+    reconstruct and scores a misleadingly high synergy level (thesis §5.3). It is also flagged as
+    degenerate when its rollouts are (nearly) identical (:func:`synergy.rollout_spread` below
+    ``degenerate_spread``): then R²₁ = 1 and SA = K − 1 whatever the joints do.
     """
     window = settings.window
     signal = batch.signal(settings.signal)
@@ -60,6 +62,16 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     spread = float(signal[:, start : start + length].std(axis=1).mean())
     if spread < settings.static_signal_std:
         reasons.append(f"signal std {spread:.3g} < {settings.static_signal_std:g}")
+    if spread >= settings.static_signal_std:  # a flat signal is flagged already
+        between = synergy.rollout_spread(signal, start, length, settings.align)
+        analysis.metrics["rollout_spread"] = between
+        if between < settings.degenerate_spread:
+            reasons.append(
+                f"degenerate: rollouts identical (spread {between:.3g} < {settings.degenerate_spread:g}), "
+                f"so R²₁ = 1 and SA is maximal"
+            )
+    else:
+        analysis.metrics["rollout_spread"] = None
     analysis.flag_reason = "; ".join(reasons) or None
     components = min(settings.components, batch.n_rollouts)
     try:
@@ -154,6 +166,14 @@ WINDOW_LENGTH = _AnalysisMetric(
     label="window",
     run_level=(),
 )
+ROLLOUT_SPREAD = _AnalysisMetric(
+    name="rollout_spread",
+    direction="neither",
+    unit="",
+    description="relative spread between the rollouts in the window (0: identical rollouts, degenerate)",
+    label="rollout spread",
+    run_level=(RunLevel("min_rollout_spread", "min", label="min. rollout spread", column="extra"),),
+)
 FLAGGED = _AnalysisMetric(
     name="flagged",
     direction="lower",
@@ -171,5 +191,5 @@ FLAGGED = _AnalysisMetric(
     ),
 )
 
-SYNERGY_METRICS = (SURFACE_AREA, SPATIAL_SURFACE_AREA, WINDOW_LENGTH, FLAGGED)
+SYNERGY_METRICS = (SURFACE_AREA, SPATIAL_SURFACE_AREA, WINDOW_LENGTH, ROLLOUT_SPREAD, FLAGGED)
 """Always computed: the synergy analysis is what synbench measures."""

@@ -283,6 +283,23 @@ def test_arm2d_task_error_and_observation():
         np.testing.assert_array_equal(observation, np.concatenate((np.cos(q), np.sin(q), qd, error[[0, 2]])))
 
 
+@pytest.mark.parametrize("make", [lambda: Arm2DLineEnv(4), lambda: Arm3DEnv(dof=3)])
+def test_arms_report_the_fingertip_and_target_positions(make):
+    env = make()
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    for _ in range(5):
+        signals = env.step(rng.uniform(-1, 1, env.action_space.shape))[4][SIGNALS_KEY]
+        assert signals["tracked_point"].shape == signals["target"].shape == (3,)
+        np.testing.assert_array_equal(signals["tracked_point"], tip(env))
+        np.testing.assert_array_equal(signals["target"], env.target)
+        np.testing.assert_array_equal(signals["tracked_point"] - signals["target"], signals["task_error"])
+    # copies, not views of the simulation's state
+    before = signals["tracked_point"].copy()
+    env.step(rng.uniform(-1, 1, env.action_space.shape))
+    np.testing.assert_array_equal(signals["tracked_point"], before)
+
+
 def test_arm2d_reset_noise():
     env = Arm2DLineEnv(8)
     env.reset(seed=7)

@@ -38,6 +38,16 @@ def test_every_standard_suite_and_profile_keeps_its_cell_ids():
         assert seen[key] == ids, key
 
 
+def _flagged_as_in_0_1_0(checkpoint: dict) -> bool:
+    """The flag without the degenerate-rollouts reason, which synbench 0.1.0 did not have.
+
+    Added deliberately after the golden files: PD on the 3-DOF arm drives its rollouts onto one
+    trajectory (spread ~1e-14), so its SA is the maximum K − 1 by construction and is now flagged.
+    """
+    reasons = [r for r in (checkpoint["flag_reason"] or "").split("; ") if r]
+    return any(not r.startswith("degenerate") for r in reasons)
+
+
 def _same(got, want) -> bool:
     return got is None if want is None else got == pytest.approx(want, rel=1e-7, abs=1e-12)
 
@@ -53,11 +63,15 @@ def _assert_same_numbers(golden_cells: dict, out) -> None:
             assert [c["step"] for c in checkpoints] == [c["step"] for c in expected["checkpoints"]]
             for got, want in zip(checkpoints, expected["checkpoints"], strict=True):
                 where = f"{cell_id} @ {want['step']}"
-                assert got["window"] == want["window"] and got["flagged"] == want["flagged"], where
+                assert got["window"] == want["window"], where
+                assert _flagged_as_in_0_1_0(got) == want["flagged"], where
                 for name, value in want["metrics"].items():
                     assert _same(got["metrics"][name], value), (where, name, got["metrics"][name], value)
             run_metrics = store.run_metrics(cell_id)
             for name, value in expected["run_metrics"].items():
+                if name == "flagged_checkpoints":  # counts the new degenerate flags too
+                    assert run_metrics[name] >= value, cell_id
+                    continue
                 assert _same(run_metrics[name], value), (cell_id, name, run_metrics[name], value)
     finally:
         store.close()

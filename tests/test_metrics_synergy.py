@@ -219,3 +219,15 @@ def test_run_areas_with_one_checkpoint_reports_dsa_and_sea_as_not_applicable():
     assert (result.fsa, result.dsa, result.sea) == (4.2, None, None)
     with pytest.raises(ValueError, match="at least one checkpoint"):
         synergy.run_areas(np.array([]))
+
+
+def test_rollout_spread_is_zero_for_identical_rollouts_and_scale_free():
+    rng = np.random.default_rng(3)
+    one = rng.normal(size=(1, 60, 3))
+    identical = np.repeat(one, 5, axis=0)
+    assert synergy.rollout_spread(identical, 10, 40, "none") == pytest.approx(0.0, abs=1e-12)
+    independent = rng.normal(size=(5, 60, 3))
+    spread = synergy.rollout_spread(independent, 10, 40, "none")
+    assert 0.5 < spread < 1.5  # iid rows: the across-row std is about the overall rms
+    assert synergy.rollout_spread(1000.0 * independent, 10, 40, "none") == pytest.approx(spread)
+    assert np.isnan(synergy.rollout_spread(np.ones((4, 60, 3)), 10, 40, "none"))

@@ -16,7 +16,16 @@ Layout, for the robots to come (FullCheetah, Arm2D, Arm3D, Ant, DOF variants, sq
 
 from __future__ import annotations
 
+import os
+import sys
+
 from synbench import hookimpl
+
+if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+    # Offscreen rendering without a display: MuJoCo picks its OpenGL backend from MUJOCO_GL when it is first
+    # imported (after this), and its default, GLFW, needs a display. EGL renders headless; a choice the
+    # user made is kept. Training never renders, so this only matters to `synbench render`.
+    os.environ.setdefault("MUJOCO_GL", "egl")
 
 __all__ = ["GYMNASIUM_IDS", "register_agents", "register_gymnasium_ids"]
 

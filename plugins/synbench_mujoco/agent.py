@@ -15,12 +15,25 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
-from synbench import AgentInfo, ParameterSpec, resolve_parameters
+from synbench import AgentInfo, DependencyNotInstalled, ParameterSpec, resolve_parameters
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
 
 __all__ = ["MujocoAgent"]
+
+NO_GL_HINT = (
+    "install an OpenGL backend for offscreen rendering: EGL (Debian/Ubuntu: apt-get install libegl1 "
+    "libgl1-mesa-dri; MUJOCO_GL=egl) or OSMesa (apt-get install libosmesa6; MUJOCO_GL=osmesa)"
+)
+
+
+def _no_gl_message(exc: BaseException) -> str:
+    import os
+
+    backend = os.environ.get("MUJOCO_GL") or "unset (GLFW, which needs a display)"
+    reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return f"MuJoCo cannot render offscreen (MUJOCO_GL={backend}: {reason}); {NO_GL_HINT}"
 
 
 class MujocoAgent(ABC):
@@ -66,6 +79,28 @@ class MujocoAgent(ABC):
         import gymnasium
 
         return gymnasium.make(self.gymnasium_id, **self.resolve(params))
+
+    def make_render_env(self, params: Mapping[str, Any], *, width: int, height: int) -> gymnasium.Env:
+        """:meth:`make_env` in ``"rgb_array"`` mode: ``render()`` gives ``(height, width, 3)`` uint8 frames.
+
+        The physics is that of :meth:`make_env`'s env, so resetting with a rollout's seed and replaying its
+        actions reproduces it (``synbench render``). A first frame is rendered here, so a missing OpenGL
+        backend is reported before any work.
+
+        Raises:
+            synbench.DependencyNotInstalled: no OpenGL backend for offscreen rendering works here.
+            synbench.InvalidParameterError: from :meth:`resolve`.
+        """
+        import gymnasium
+
+        env = gymnasium.make(self.gymnasium_id, render_mode="rgb_array", **self.resolve(params))
+        env.unwrapped.set_render_size(width, height)
+        try:
+            env.unwrapped.render()
+        except Exception as exc:
+            env.close()
+            raise DependencyNotInstalled(_no_gl_message(exc)) from None
+        return env
 
     def build_env(self, params: Mapping[str, Any], render_mode: str | None = None) -> gymnasium.Env:
         """Build the bare env (no Gymnasium wrappers) for ``params``; the Gymnasium entry point calls this.

@@ -39,8 +39,9 @@ Task "line" (reference ``VA``, ``VA4dof``, ``VA6dof``, ``VA8dof``, task ``Energy
   steps (20 s).
 
 Performance: ``tracking_rms``, the RMS of ‖task_error‖ over a rollout (m, lower is better), where the
-``task_error`` signal (3,) is fingertip − target after each step (m). Synergy window: fixed, steps
-[300, 700). Tracked site: ``fingertip``.
+``task_error`` signal (3,) is fingertip − target after each step (m); the optional signals
+``tracked_point`` and ``target`` (3,) are the two world positions (m), for plots. Synergy window: fixed,
+steps [300, 700). Tracked site: ``fingertip``.
 
 One deliberate difference from the reference: here the fingertip position is recomputed at the state
 after every step (:attr:`TrackingArmEnv.refresh_kinematics`), so the observation, the reward, the
@@ -162,7 +163,8 @@ class TrackingArmEnv(MujocoRobotEnv):
     ctrl cost``; then the target clock advances by dt and the target moves to :meth:`target_at` of the new
     time (the mocap body ``target`` follows it, for rendering). After the step the kinematics are refreshed
     (:attr:`refresh_kinematics`), and the ``task_error`` signal (3,) is fingertip − target (m): the next
-    step's reward uses exactly that vector.
+    step's reward uses exactly that vector; ``tracked_point`` and ``target`` (3,) are the fingertip and the
+    target themselves (m).
 
     Reset (reference/original-code.md §4.5, §4.6): the clock to 0 and the target to
     :meth:`_initial_target`; ``qpos = init_qpos + U(±0.1)``, ``qvel = U(±0.005)``, drawn in that order.
@@ -243,6 +245,8 @@ class TrackingArmEnv(MujocoRobotEnv):
 
     def _extra_signals(self, signals: dict[str, Any]) -> None:
         signals["task_error"] = self._tip - self._target
+        signals["tracked_point"] = self._tip.copy()
+        signals["target"] = self._target.copy()
 
     def _reset_state(self) -> None:
         self._time = 0.0

@@ -61,10 +61,10 @@ Task (reference ``RealArm{3..7}dof``, task ``Energy0-v0``):
   ``gymnasium.make`` truncates at 1000 steps (20 s).
 
 Performance: ``tracking_rms``, the RMS of ‖task_error‖ over a rollout (m, lower is better), where the
-``task_error`` signal (3,) is fingertip − target after each step (m). Synergy window: fixed, steps
-[300, 700). Tracked site: ``fingertip``. As for Arm2D (see :mod:`synbench_mujoco.arm2d`), positions are
-recomputed at the state after every step, where the reference read the lagging positions ``mj_step``
-leaves behind.
+``task_error`` signal (3,) is fingertip − target after each step (m) (and ``tracked_point``, ``target``
+(3,) the two positions, m). Synergy window: fixed, steps [300, 700). Tracked site: ``fingertip``. As
+for Arm2D (see :mod:`synbench_mujoco.arm2d`), positions are recomputed at the state after every step,
+where the reference read the lagging positions ``mj_step`` leaves behind.
 """
 
 from __future__ import annotations

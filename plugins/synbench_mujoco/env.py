@@ -308,6 +308,15 @@ class MujocoRobotEnv(gymnasium.Env[np.ndarray, np.ndarray], ABC):
         info[SIGNALS_KEY] = signals
         return observation, reward, self._terminated(), False, info
 
+    def set_render_size(self, width: int, height: int) -> None:
+        """Set the image size of :meth:`render` (before its first call; the offscreen buffer grows to fit)."""
+        if self._renderer is not None:
+            raise RuntimeError(f"{type(self).__name__}: set the render size before the first render()")
+        self._width, self._height = int(width), int(height)
+        offscreen = self.model.vis.global_
+        offscreen.offwidth = max(int(offscreen.offwidth), self._width)
+        offscreen.offheight = max(int(offscreen.offheight), self._height)
+
     def render(self) -> np.ndarray | None:
         """Return an RGB image, shape ``(height, width, 3)``, uint8 (``"rgb_array"`` mode), else ``None``."""
         if self.render_mode is None:

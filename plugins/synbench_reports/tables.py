@@ -68,3 +68,23 @@ def small_sample_note(table: Mapping[str, Any]) -> str | None:
     if not small:
         return None
     return f"n < 5 seeds for {', '.join(small)}: t-tests have little power; read p-values with care."
+
+
+def study_headers(study: Mapping[str, Any]) -> list[str]:
+    """Column headings of a study view: label and unit."""
+    return [c["label"] + (f" [{c['unit']}]" if c.get("unit") else "") for c in study["columns"]]
+
+
+def study_rows(study: Mapping[str, Any]) -> list[list[str]]:
+    """A study view's rows as strings: ``mean ± sd`` for summaries, the value itself otherwise."""
+    rows = []
+    for row in study["rows"]:
+        cells = []
+        for column in study["columns"]:
+            value = row.get(column["key"])
+            if column.get("summary"):
+                cells.append(mean_sd(value) if value else "n/a")
+            else:
+                cells.append("n/a" if value is None else str(value))
+        rows.append(cells)
+    return rows

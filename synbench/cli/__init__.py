@@ -44,9 +44,9 @@ def _root(
 
 
 def _add_commands() -> None:
-    from synbench.cli import agents, algorithms, metrics, plugins, report, run, validate
+    from synbench.cli import agents, algorithms, check, metrics, plot, plugins, render, report, run, validate
 
-    for module in (run, validate, report, plugins, agents, algorithms, metrics):
+    for module in (run, validate, report, plot, render, check, plugins, agents, algorithms, metrics):
         module.register(app)
 
 
@@ -84,6 +84,9 @@ def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
     import multiprocessing.resource_tracker
     import os
 
+    from synbench.executors import stop_all
+
+    stop_all()  # Ray tasks do not die with this process: cancel them
     for child in multiprocessing.active_children():
         child.terminate()
     # the pool's semaphores die with this process; its resource tracker would warn about them as "leaked"

@@ -8,27 +8,56 @@ import typer
 from rich.console import Console
 
 
+def _budget(cells: list, default_steps: int, default_points: int) -> str:
+    """``"N steps, K checkpoints"``, then each other budget with the agents whose entries use it."""
+    text = f"{default_steps} steps, {default_points} checkpoints"
+    others: dict[tuple[int, int], list[str]] = {}
+    for cell in cells:
+        budget = (cell.schedule.total_steps, len(cell.schedule.checkpoints))
+        if cell.schedule.total_steps and budget != (default_steps, default_points):
+            labels = others.setdefault(budget, [])
+            if cell.agent not in labels:
+                labels.append(cell.agent)
+    for (steps, points), labels in others.items():
+        text += f"; {', '.join(labels)}: {steps} steps, {points} checkpoints"
+    return text
+
+
 def validate(
     suite: Path = typer.Argument(..., help="Suite file (TOML)."),
     profile: list[str] = typer.Option(None, "--profile", help="Profile(s) to check (default: all)."),
+    only: list[str] = typer.Option(
+        None, "--only", metavar="KEY=V1,V2", help="List the cells `synbench run --only ...` would run."
+    ),
 ) -> None:
     """Validate SUITE and every profile in it: keys, types, agent/algorithm names and parameters."""
     from synbench.cells import expand_cells
+    from synbench.cli.plugins import warn_broken_plugins
     from synbench.plugins import load_plugins
+    from synbench.selection import select_cells
     from synbench.suite import load_suite
 
     plugins = load_plugins()
+    warn_broken_plugins(plugins)
     base = load_suite(suite)
     console = Console()
     for name in profile or [None, *base.profiles]:
         resolved = load_suite(suite, name)
         cells = expand_cells(resolved, plugins)
+        budget = _budget(cells, resolved.training.steps, len(resolved.training.schedule()))
         console.print(
-            f"{suite} [{name or 'no profile'}]: ok, {len(cells)} cells, "
-            f"{resolved.training.steps} steps, {len(resolved.training.schedule())} checkpoints",
+            f"{suite} [{name or 'no profile'}]: ok, {len(cells)} cells, {budget}",
             highlight=False,
             markup=False,
         )
+        if only:
+            chosen = select_cells(cells, only)
+            console.print(
+                f"  --only selects {len(chosen)} of {len(cells)} cells:", highlight=False, markup=False
+            )
+            for cell in chosen:
+                steps = f"{cell.schedule.total_steps} steps" if cell.schedule.total_steps else "no training"
+                console.print(f"    {cell.id}  ({steps})", highlight=False, markup=False)
 
 
 def register(app: typer.Typer) -> None:

@@ -224,6 +224,31 @@ def spatiotemporal_matrix(actions: np.ndarray, start: int, length: int, align: A
     return window.transpose(0, 2, 1).reshape(window.shape[0], -1)
 
 
+def rollout_spread(actions: np.ndarray, start: int, length: int, align: Align = "peak") -> float:
+    """How much the R rollouts differ from each other in the window: 0 when they are identical.
+
+    The mean over (time, joint) of the across-rollout standard deviation of the spatiotemporal matrix
+    (each rollout's window, aligned and temporally centred), divided by its root mean square. When a
+    deterministic policy drives every rollout onto one limit cycle (measured: Arm2D with SAC after 6k
+    env steps, spread ≈ 1e-7), all rows of the matrix are equal, R²₁ = 1 and the surface area is the
+    maximum K − 1 whatever the joints do: such a checkpoint says nothing about synergy.
+
+    Args:
+        actions: shape (R, T, J), R >= 2.
+        start: first step of the window.
+        length: steps in the window.
+        align: ``"peak"`` or ``"none"``, as for :func:`spatiotemporal_matrix`.
+
+    Returns:
+        The relative spread (dimensionless, >= 0), or NaN for a window without any variation.
+    """
+    X = spatiotemporal_matrix(actions, start, length, align)
+    scale = float(np.sqrt(np.mean(X**2)))
+    if scale == 0.0:
+        return float("nan")
+    return float(X.std(axis=0).mean() / scale)
+
+
 def spatial_matrix(actions: np.ndarray, start: int, length: int, align: Align = "peak") -> np.ndarray:
     """The spatial synergy matrix: every (rollout, time) sample is a row, one column per joint.
 

@@ -1,0 +1,616 @@
+"""The figures of a JSON report (thesis Figs. 2.3-2.20, 3.7-3.14, 4.6-4.7), on matplotlib's Agg canvas.
+
+Every figure function takes the report dict (plus, for the figures that need raw rollouts, the store
+root the report's ``rollout_file`` paths are relative to) and returns a :class:`matplotlib.figure.Figure`,
+or ``None`` where the figure does not apply to the run (plots that do not apply are left out, not drawn
+empty). Labels and units come from the report's ``metrics``, ``checkpoint_metrics`` and ``units``.
+:func:`report_figures` lists every figure that applies, in report order. No pyplot: figures are plain
+``Figure`` objects on an Agg canvas, so nothing global changes and nothing needs a display.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from synbench import RolloutBatch, region
+
+Report = Mapping[str, Any]
+REGIONS = ("optimal", "redundant", "underperformed", "unfit")
+
+
+@dataclass(frozen=True)
+class FigureItem:
+    """One figure of a report: a file-name-safe ``key``, a caption, the figure and its table's label.
+
+    ``section`` is the agent label of the table the figure belongs to, or None for one across tables.
+    """
+
+    key: str
+    caption: str
+    figure: Figure
+    section: str | None = None
+
+
+def slugify(text: str, limit: int = 80) -> str:
+    """``text`` reduced to the characters ``[A-Za-z0-9_.-]`` (others become ``_``), never empty or dotted."""
+    slug = re.sub(r"[^A-Za-z0-9_.-]+", "_", str(text)).strip("._-")[:limit]
+    return slug or "figure"
+
+
+# ------------------------------------------------------------------------------------------ helpers
+def _figure(width: float, height: float) -> Figure:
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _colours(report: Report) -> dict[str, Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10"]
+    algorithms = dict.fromkeys(c["algorithm"] for c in report["cells"])
+    return {a: cmap(i % 10) for i, a in enumerate(algorithms)}
+
+
+def _done(report: Report, label: str | None = None) -> list[Mapping[str, Any]]:
+    return [
+        c
+        for c in report["cells"]
+        if c["status"] == "done" and c["checkpoints"] and (label is None or c["agent_label"] == label)
+    ]
+
+
+def _by_algorithm(cells: Sequence[Mapping[str, Any]]) -> dict[str, list[Mapping[str, Any]]]:
+    out: dict[str, list[Mapping[str, Any]]] = {}
+    for cell in sorted(cells, key=lambda c: c["seed"]):
+        out.setdefault(cell["algorithm"], []).append(cell)
+    return out
+
+
+def _table(report: Report, label: str) -> Mapping[str, Any] | None:
+    return next((t for t in report["tables"] if t["agent"] == label), None)
+
+
+def _axis_label(report: Report, metric: str, label: str | None = None, run_level: bool = False) -> str:
+    """``label [unit]`` of a metric: the table's task-specific label where it has one, else the metric's."""
+    table = _table(report, label) if label is not None else None
+    definitions = report["metrics"] if run_level else report.get("checkpoint_metrics", [])
+    entry = next((m for m in definitions if m["name"] == metric), {})
+    text = (table or {}).get("labels", {}).get(metric) or entry.get("label") or metric
+    unit = entry.get("unit") or (report["units"].get(metric, "") if run_level else "")
+    return f"{text} [{unit}]" if unit else f"{text} [—]"
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    array = np.asarray(values, dtype=float)
+    return float(array.mean()), float(array.std(ddof=1)) if len(array) > 1 else 0.0
+
+
+def _grid(fig: Figure, n: int, columns: int = 3) -> list[Any]:
+    columns = min(columns, n)
+    rows = math.ceil(n / columns)
+    return [fig.add_subplot(rows, columns, i + 1) for i in range(n)]
+
+
+def load_rollout(store_root: Path | None, cell: Mapping[str, Any], index: int = -1) -> RolloutBatch | None:
+    """The rollouts of checkpoint ``index`` of ``cell`` (None without a store or a file inside it)."""
+    if store_root is None or not cell["checkpoints"]:
+        return None
+    relative = cell["checkpoints"][index].get("rollout_file")
+    if not relative:
+        return None
+    root = Path(store_root).resolve()
+    path = (root / relative).resolve()
+    if not path.is_relative_to(root) or not path.is_file():
+        return None
+    return RolloutBatch.load(path)
+
+
+# ------------------------------------------------------------------------------------------ figures
+def synergy_development(report: Report, label: str) -> Figure | None:
+    """Spatiotemporal R² curve of every checkpoint, coloured by env step; one panel per algorithm.
+
+    Each checkpoint's curve is the mean over the algorithm's finished seeds (thesis Figs. 2.3, 2.10).
+    """
+    from matplotlib import colormaps
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    from matplotlib.ticker import MaxNLocator
+
+    groups = {}
+    for algorithm, cells in _by_algorithm(_done(report, label)).items():
+        by_step: dict[int, list[list[float]]] = {}
+        for cell in cells:
+            for cp in cell["checkpoints"]:
+                curve = cp["curves"].get("spatiotemporal_r2")
+                if curve and all(_finite(v) for v in curve):
+                    by_step.setdefault(cp["step"], []).append(curve)
+        curves = {s: np.mean(np.asarray(c, dtype=float), axis=0) for s, c in sorted(by_step.items())}
+        if curves:
+            groups[algorithm] = curves
+    if not groups:
+        return None
+    steps = [s for curves in groups.values() for s in curves]
+    norm = Normalize(min(steps), max(max(steps), min(steps) + 1))
+    cmap = colormaps["viridis"]
+    fig = _figure(4.2 * min(len(groups), 3) + 1.0, 3.4 * math.ceil(len(groups) / 3))
+    axes = _grid(fig, len(groups))
+    for ax, (algorithm, curves) in zip(axes, groups.items(), strict=True):
+        for step, curve in curves.items():
+            ax.plot(np.arange(1, len(curve) + 1), curve, color=cmap(norm(step)), lw=1.4, marker=".")
+        ax.set_title(f"{label} — {algorithm}", fontsize=10)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_xlabel("number of spatiotemporal components k [—]")
+        ax.set_ylabel("R² [—]")
+        ax.set_ylim(min(0.0, *(float(c.min()) for c in curves.values())), 1.02)
+    fig.colorbar(ScalarMappable(norm, cmap), ax=axes, label="env steps")
+    return fig
+
+
+def _training_metrics(report: Report, label: str) -> list[str]:
+    table = _table(report, label) or {}
+    middle = "ee_index" if "ee_index" in table.get("columns", ()) else "performance_energy"
+    return ["sa", "performance", middle, "energy"]
+
+
+def training_curves(report: Report, label: str) -> Figure | None:
+    """SA, performance, performance-energy (E-E index for tracking) and energy over training.
+
+    Mean over seeds with a ±sd band per algorithm, x = env steps (thesis Fig. 2.12). None unless some
+    algorithm has at least two checkpoints.
+    """
+    groups = _by_algorithm(_done(report, label))
+    if not any(len(c["checkpoints"]) > 1 for cells in groups.values() for c in cells):
+        return None
+    metrics = [
+        m
+        for m in _training_metrics(report, label)
+        if any(
+            _finite(cp["metrics"].get(m))
+            for cells in groups.values()
+            for c in cells
+            for cp in c["checkpoints"]
+        )
+    ]
+    if not metrics:
+        return None
+    colours = _colours(report)
+    fig = _figure(4.2 * min(len(metrics), 2) + 0.5, 3.0 * math.ceil(len(metrics) / 2))
+    for ax, metric in zip(_grid(fig, len(metrics), columns=2), metrics, strict=True):
+        for algorithm, cells in groups.items():
+            by_step: dict[int, list[float]] = {}
+            for cell in cells:
+                for cp in cell["checkpoints"]:
+                    if _finite(cp["metrics"].get(metric)):
+                        by_step.setdefault(cp["step"], []).append(float(cp["metrics"][metric]))
+            if not by_step:
+                continue
+            steps = np.array(sorted(by_step))
+            stats = np.array([_mean_sd(by_step[s]) for s in steps])
+            colour = colours[algorithm]
+            ax.plot(steps, stats[:, 0], color=colour, marker="o", ms=3, label=algorithm)
+            ax.fill_between(
+                steps, stats[:, 0] - stats[:, 1], stats[:, 0] + stats[:, 1], color=colour, alpha=0.2
+            )
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(_axis_label(report, metric, label))
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{label}: over training (mean ± sd over seeds)", fontsize=10)
+    return fig
+
+
+def _p_text(table: Mapping[str, Any], metric: str) -> str:
+    lines = [
+        f"{c['a']} vs {c['b']}: p = {c['p_value']:.2g} ({c['p_holm']:.2g})"
+        for c in table["comparisons"]
+        if c["metric"] == metric and _finite(c["p_value"]) and _finite(c["p_holm"])
+    ]
+    return "\n".join(lines)
+
+
+def run_bars(report: Report, label: str) -> Figure | None:
+    """Bars of each leaderboard column (FSA, DSA, SEA, final performance, energy, ...) per algorithm.
+
+    Error bars are the sd over seeds; each panel is annotated with the comparison p-values (Holm-adjusted
+    in brackets) of its metric (thesis Figs. 2.13, 2.14). Columns without any value are left out.
+    """
+    table = _table(report, label)
+    if table is None:
+        return None
+    columns = [c for c in table["columns"] if any(r["metrics"][c]["mean"] is not None for r in table["rows"])]
+    if not columns:
+        return None
+    colours = _colours(report)
+    fig = _figure(3.2 * min(len(columns), 3) + 0.5, 3.2 * math.ceil(len(columns) / 3))
+    for ax, column in zip(_grid(fig, len(columns)), columns, strict=True):
+        rows = table["rows"]
+        x = np.arange(len(rows))
+        means = [r["metrics"][column]["mean"] for r in rows]
+        sds = [r["metrics"][column]["sd"] or 0.0 for r in rows]
+        ax.bar(
+            x,
+            [m if m is not None else 0.0 for m in means],
+            yerr=sds,
+            capsize=4,
+            color=[colours[r["algorithm"]] for r in rows],
+        )
+        for xi, mean in zip(x, means, strict=True):
+            if mean is None:
+                ax.text(xi, 0, "n/a", ha="center", va="bottom", fontsize=8)
+        ax.set_xticks(x, [r["algorithm"] for r in rows])
+        ax.set_xlabel("algorithm")
+        ax.set_ylabel(_axis_label(report, column, label, run_level=True))
+        note = _p_text(table, column)
+        if note:
+            ax.set_title(note, fontsize=7)
+    fig.suptitle(f"{label}: run-level metrics (mean ± sd over seeds; p, Holm-adjusted)", fontsize=10)
+    return fig
+
+
+def sweep_groups(report: Report) -> dict[tuple[str, str], list[Mapping[str, Any]]]:
+    """Finished swept cells grouped by agent entry (agent name and fixed parameters) and swept parameter."""
+    import json
+
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for cell in _done(report):
+        sweep = cell.get("sweep")
+        if not sweep:
+            continue
+        param, value = sweep
+        fixed = {k: v for k, v in cell["agent_params"].items() if k != param}
+        suffix = f"[{param}={value}]"
+        name = cell["agent_label"]
+        name = name[: -len(suffix)] if name.endswith(suffix) else cell["agent"]
+        key = (
+            f"{name} {json.dumps(fixed, sort_keys=True)}" if fixed and name == cell["agent"] else name,
+            param,
+        )
+        groups.setdefault(key, []).append(cell)
+    return groups
+
+
+def sweep_sea(report: Report, group: tuple[str, str]) -> Figure | None:
+    """SEA against the swept parameter's value, one line per algorithm, sd error bars (Figs. 3.7-3.12)."""
+    cells = sweep_groups(report).get(group, [])
+    values = list(dict.fromkeys(c["sweep"][1] for c in cells))
+    if len(values) < 2:
+        return None
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    position = {v: (float(v) if numeric else float(i)) for i, v in enumerate(values)}
+    colours = _colours(report)
+    fig = _figure(5.5, 3.6)
+    ax = fig.add_subplot()
+    drawn = False
+    for algorithm, members in _by_algorithm(cells).items():
+        points = []
+        for value in values:
+            sea = [c["run_metrics"].get("sea") for c in members if c["sweep"][1] == value]
+            sea = [float(s) for s in sea if _finite(s)]
+            if sea:
+                points.append((position[value], *_mean_sd(sea)))
+        if not points:
+            continue
+        x, mean, sd = np.array(points).T
+        ax.errorbar(x, mean, yerr=sd, marker="o", capsize=4, color=colours[algorithm], label=algorithm)
+        drawn = True
+    if not drawn:
+        return None
+    name, param = group
+    ax.set_xticks([position[v] for v in values], [str(v) for v in values])
+    ax.set_xlabel(f"{param} (swept parameter)")
+    ax.set_ylabel(_axis_label(report, "sea", run_level=True))
+    ax.set_title(f"{name}: SEA along {param} (mean ± sd over seeds)", fontsize=10)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def classify_regions(performance: Sequence[float], sea: Sequence[float], direction: str) -> list[str]:
+    """The region of each point, split at the medians of the points given (rule: :func:`synbench.region`).
+
+    "High performance" means better than or equal to the median (greater for ``direction == "higher"``,
+    smaller for ``"lower"``, e.g. an RMS error); "high SEA" means SEA greater than or equal to its median.
+    """
+    p_median, s_median = float(np.median(performance)), float(np.median(sea))
+    return [
+        region(float(p), float(s), p_median, s_median, direction)
+        for p, s in zip(performance, sea, strict=True)
+    ]
+
+
+def performance_sea_kinds(report: Report) -> list[str]:
+    """The performance kinds of the report's tables, in order (one scatter figure each)."""
+    return list(dict.fromkeys(t["performance_kind"] for t in report["tables"]))
+
+
+def performance_sea(report: Report, kind: str) -> Figure | None:
+    """Final performance against SEA of every finished cell of one performance kind, in four regions.
+
+    The split is at the medians of the points shown (:func:`classify_regions`); for a lower-is-better
+    performance the y axis is inverted, so "up" is always better (thesis Fig. 3.14).
+    """
+    tables = [t for t in report["tables"] if t["performance_kind"] == kind]
+    labels = {t["agent"] for t in tables}
+    cells = [
+        c
+        for c in _done(report)
+        if c["agent_label"] in labels
+        and _finite(c["run_metrics"].get("performance"))
+        and _finite(c["run_metrics"].get("sea"))
+    ]
+    if len(cells) < 2:
+        return None
+    direction = tables[0]["directions"].get("performance", "higher")
+    perf = [float(c["run_metrics"]["performance"]) for c in cells]
+    sea = [float(c["run_metrics"]["sea"]) for c in cells]
+    regions = classify_regions(perf, sea, direction)
+    colours = _colours(report)
+    markers = dict(zip(dict.fromkeys(c["agent_label"] for c in cells), "osD^v<>pPX*h", strict=False))
+    fig = _figure(6.5, 4.6)
+    ax = fig.add_subplot()
+    for cell, x, y in zip(cells, sea, perf, strict=True):
+        ax.scatter(x, y, color=colours[cell["algorithm"]], marker=markers.get(cell["agent_label"], "o"), s=36)
+    p_median, s_median = float(np.median(perf)), float(np.median(sea))
+    ax.axvline(s_median, color="grey", ls="--", lw=0.8)
+    ax.axhline(p_median, color="grey", ls="--", lw=0.8)
+    ax.margins(0.2)
+    if direction == "lower":
+        ax.invert_yaxis()
+    for text, (hx, hy) in zip(REGIONS, ((0.02, 0.97), (0.98, 0.97), (0.98, 0.03), (0.02, 0.03)), strict=True):
+        count = regions.count(text)
+        ax.text(
+            hx,
+            hy,
+            f"{text} ({count})",
+            transform=ax.transAxes,
+            fontsize=8,
+            color="dimgrey",
+            ha="left" if hx < 0.5 else "right",
+            va="top" if hy > 0.5 else "bottom",
+        )
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color=c, marker="o", ls="", label=a)
+        for a, c in colours.items()
+        if any(cell["algorithm"] == a for cell in cells)
+    ]
+    handles += [
+        Line2D([], [], color="k", marker=m, ls="", label=lab, mfc="none") for lab, m in markers.items()
+    ]
+    ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    ax.set_xlabel(_axis_label(report, "sea", run_level=True))
+    better = "lower is better, axis inverted" if direction == "lower" else "higher is better"
+    ax.set_ylabel(f"{_axis_label(report, 'performance', tables[0]['agent'], run_level=True)} ({better})")
+    ax.set_title(f"performance vs SEA ({kind}); split at the medians", fontsize=10)
+    return fig
+
+
+def _final_cells(report: Report, label: str) -> dict[str, Mapping[str, Any]]:
+    """The first finished seed of each algorithm (seed 0 where it exists)."""
+    return {a: cells[0] for a, cells in _by_algorithm(_done(report, label)).items()}
+
+
+def spatial_loadings(report: Report, label: str) -> Figure | None:
+    """First spatial-synergy component's loading per joint at the final checkpoint (Figs. 2.9, 4.7)."""
+    found = {
+        a: (c, c["checkpoints"][-1]["curves"].get("spatial_loadings"))
+        for a, c in _final_cells(report, label).items()
+    }
+    found = {a: v for a, v in found.items() if v[1]}
+    if not found:
+        return None
+    colours = _colours(report)
+    fig = _figure(4.0 * min(len(found), 3) + 0.5, 3.4 * math.ceil(len(found) / 3))
+    for ax, (algorithm, (cell, loadings)) in zip(_grid(fig, len(found)), found.items(), strict=True):
+        names = list(cell.get("actuators") or []) or [f"joint {j}" for j in range(len(loadings))]
+        if len(names) != len(loadings):
+            names = [f"joint {j}" for j in range(len(loadings))]
+        ax.bar(
+            np.arange(len(loadings)), [v if _finite(v) else 0.0 for v in loadings], color=colours[algorithm]
+        )
+        ax.set_xticks(
+            np.arange(len(loadings)),
+            names,
+            rotation=45 if len(names) > 4 else 0,
+            ha="right" if len(names) > 4 else "center",
+            fontsize=8,
+        )
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xlabel("joint (actuator)")
+        ax.set_ylabel("loading of component 1 [—]")
+        ax.set_title(f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}", fontsize=9)
+    fig.suptitle(f"{label}: spatial synergy loadings (final checkpoint)", fontsize=10)
+    return fig
+
+
+def _rollout_panels(
+    report: Report,
+    label: str,
+    store_root: Path | None,
+    usable: Callable[[RolloutBatch, Mapping[str, Any]], bool],
+) -> dict[str, tuple[Mapping[str, Any], RolloutBatch]]:
+    out = {}
+    for algorithm, cell in _final_cells(report, label).items():
+        batch = load_rollout(store_root, cell)
+        if batch is not None and usable(batch, cell):
+            out[algorithm] = (cell, batch)
+    return out
+
+
+def gait_diagram(report: Report, label: str, store_root: Path | None) -> Figure | None:
+    """Stance diagram of rollout 0 of the final checkpoint: one row per foot, black in contact (Fig. 4.6)."""
+    panels = _rollout_panels(
+        report, label, store_root, lambda b, _c: b.contacts is not None and b.contacts.size > 0
+    )
+    if not panels:
+        return None
+    fig = _figure(9.0, 1.2 + 1.3 * len(panels))
+    for ax, (algorithm, (cell, batch)) in zip(
+        _grid(fig, len(panels), columns=1), panels.items(), strict=True
+    ):
+        contacts = np.asarray(batch.contacts[0], dtype=float).T > 0.5  # (C, T)
+        t_end = contacts.shape[1] * batch.dt
+        ax.imshow(
+            contacts,
+            aspect="auto",
+            cmap="Greys",
+            vmin=0,
+            vmax=1,
+            interpolation="nearest",
+            extent=(0.0, t_end, contacts.shape[0] - 0.5, -0.5),
+        )
+        ax.set_yticks(
+            np.arange(contacts.shape[0]), [f"foot {k + 1}" for k in range(contacts.shape[0])], fontsize=8
+        )
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("foot")
+        ax.set_title(
+            f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}, rollout 0 "
+            "(black = in contact)",
+            fontsize=9,
+        )
+    fig.suptitle(f"{label}: gait stance diagram", fontsize=10)
+    return fig
+
+
+def phase_portrait(report: Report, label: str, store_root: Path | None) -> Figure | None:
+    """The two joints of ``joint_pairs["joint_correlation"]`` against each other, rollout 0 (Fig. 2.20)."""
+
+    def usable(batch: RolloutBatch, cell: Mapping[str, Any]) -> bool:
+        pair = (cell.get("joint_pairs") or {}).get("joint_correlation")
+        return bool(pair) and max(pair) < batch.qpos.shape[-1]
+
+    panels = _rollout_panels(report, label, store_root, usable)
+    if not panels:
+        return None
+    colours = _colours(report)
+    fig = _figure(3.8 * min(len(panels), 3) + 0.5, 3.6 * math.ceil(len(panels) / 3))
+    for ax, (algorithm, (cell, batch)) in zip(_grid(fig, len(panels)), panels.items(), strict=True):
+        i, j = cell["joint_pairs"]["joint_correlation"]
+        names = list(cell.get("actuators") or [])
+        names += [f"joint {k}" for k in range(len(names), batch.qpos.shape[-1])]
+        ax.plot(batch.qpos[0, :, i], batch.qpos[0, :, j], color=colours[algorithm], lw=0.8)
+        r = cell["checkpoints"][-1]["metrics"].get("joint_correlation")
+        ax.set_xlabel(f"{names[i]} angle [rad]")
+        ax.set_ylabel(f"{names[j]} angle [rad]")
+        ax.set_title(
+            f"{algorithm}, seed {cell['seed']}: r = {r:.3f}" if _finite(r) else f"{algorithm}: r = n/a",
+            fontsize=9,
+        )
+    fig.suptitle(f"{label}: joint phase portrait (rollout 0, final checkpoint)", fontsize=10)
+    return fig
+
+
+def _plane(points: np.ndarray) -> tuple[int, int]:
+    """The two axes along which ``points`` (n, 3) spread the most, in axis order."""
+    spread = np.ptp(points, axis=0)
+    a, b = sorted(np.argsort(spread)[-2:])
+    return int(a), int(b)
+
+
+def fingertip_path(report: Report, label: str, store_root: Path | None) -> Figure | None:
+    """Tracked point's path against the target's, rollout 0 of the final checkpoint (Fig. 2.18).
+
+    Drawn in the plane in which the target moves the most (x-z for Arm2D). Where the rollouts have only
+    ``task_error`` (older stores), its components over time are drawn instead.
+    """
+    panels = _rollout_panels(
+        report,
+        label,
+        store_root,
+        lambda b, _c: (b.tracked_point is not None and b.target is not None) or b.task_error is not None,
+    )
+    if not panels:
+        return None
+    colours = _colours(report)
+    fig = _figure(4.2 * min(len(panels), 3) + 0.5, 3.8 * math.ceil(len(panels) / 3))
+    for ax, (algorithm, (cell, batch)) in zip(_grid(fig, len(panels)), panels.items(), strict=True):
+        title = f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}"
+        if batch.tracked_point is not None and batch.target is not None:
+            tip, target = batch.tracked_point[0], batch.target[0]
+            a, b = _plane(np.concatenate([target, tip]))
+            axis = "xyz"
+            ax.plot(target[:, a], target[:, b], color="k", ls="--", lw=1.0, label="target")
+            ax.plot(tip[:, a], tip[:, b], color=colours[algorithm], lw=1.0, label="fingertip")
+            ax.set_xlabel(f"{axis[a]} [m]")
+            ax.set_ylabel(f"{axis[b]} [m]")
+            ax.set_aspect("equal", adjustable="datalim")
+        else:
+            error = batch.task_error[0]
+            t = np.arange(1, error.shape[0] + 1) * batch.dt
+            for k in range(error.shape[1]):
+                ax.plot(t, error[:, k], lw=0.8, label=f"error {'xyz'[k] if error.shape[1] == 3 else k}")
+            ax.set_xlabel("time [s]")
+            ax.set_ylabel("tracking error [m]")
+        ax.legend(fontsize=7)
+        ax.set_title(title, fontsize=9)
+    fig.suptitle(f"{label}: fingertip path vs target (rollout 0, final checkpoint)", fontsize=10)
+    return fig
+
+
+# ------------------------------------------------------------------------------------------ listing
+def report_figures(report: Report, store_root: Path | None = None) -> Iterator[FigureItem]:
+    """Every figure that applies to the report, per table and then across tables, in a stable order."""
+    for table in report["tables"]:
+        label = table["agent"]
+        slug = slugify(label)
+        per_table: list[tuple[str, str, Figure | None]] = [
+            (
+                "development",
+                "synergy development: spatiotemporal R² per checkpoint",
+                synergy_development(report, label),
+            ),
+            ("training", "SA, performance and energy over training", training_curves(report, label)),
+            ("run_metrics", "run-level metrics per algorithm with p-values", run_bars(report, label)),
+            ("loadings", "spatial synergy loadings per joint", spatial_loadings(report, label)),
+            ("gait", "gait stance diagram", gait_diagram(report, label, store_root)),
+            ("phase", "joint phase portrait", phase_portrait(report, label, store_root)),
+            ("fingertip", "fingertip path vs target", fingertip_path(report, label, store_root)),
+        ]
+        for name, caption, fig in per_table:
+            if fig is not None:
+                yield FigureItem(f"{slug}__{name}", f"{label}: {caption}", fig, label)
+    for group in sweep_groups(report):
+        fig = sweep_sea(report, group)
+        if fig is not None:
+            yield FigureItem(
+                f"sweep__{slugify(group[0])}__{slugify(group[1])}", f"{group[0]}: SEA along {group[1]}", fig
+            )
+    for kind in performance_sea_kinds(report):
+        fig = performance_sea(report, kind)
+        if fig is not None:
+            yield FigureItem(f"performance_sea__{slugify(kind)}", f"performance vs SEA ({kind})", fig)
+
+
+__all__ = [
+    "REGIONS",
+    "FigureItem",
+    "classify_regions",
+    "fingertip_path",
+    "gait_diagram",
+    "load_rollout",
+    "performance_sea",
+    "performance_sea_kinds",
+    "phase_portrait",
+    "report_figures",
+    "run_bars",
+    "slugify",
+    "spatial_loadings",
+    "sweep_groups",
+    "sweep_sea",
+    "synergy_development",
+    "training_curves",
+]
