@@ -35,6 +35,10 @@ class StoreError(SynbenchError):
     """A results store that cannot be used as asked (old schema, foreign suite, missing)."""
 
 
+class BaselineError(SynbenchError):
+    """A baseline or check that cannot be used as asked (``synbench baseline`` / ``synbench check``)."""
+
+
 class DependencyNotInstalled(SynbenchError, ImportError):
     """An optional dependency that a plugin needs is missing; the message names the install command."""
 
