@@ -18,6 +18,7 @@ Only the standard library and synbench's API are imported here.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -72,11 +73,21 @@ def layers(value: Any) -> list[int]:
     return widths
 
 
+DEVICE_PATTERN = re.compile(r"(cpu|mps|cuda(:[0-9]{1,3})?)")
+"""The torch devices a suite may name (checked without importing torch)."""
+DEVICE_WORDS = "'cpu', 'cuda', 'cuda:N' (N a GPU index) or 'mps'"
+
+
+def is_device(value: Any) -> bool:
+    """Whether ``value`` is a torch device string synbench accepts: ``cpu``, ``cuda``, ``cuda:N``, ``mps``."""
+    return isinstance(value, str) and DEVICE_PATTERN.fullmatch(value) is not None
+
+
 def device(value: Any) -> str | None:
-    """Accept ``None`` (use ``TrainContext.device``) or a non-empty torch device string."""
+    """Accept ``None`` (use ``TrainContext.device``) or ``cpu``, ``cuda``, ``cuda:N`` or ``mps``."""
     if value is None:
         return None
-    if not isinstance(value, str) or not value.strip():
+    if not is_device(value):
         raise TypeError
     return value
 
@@ -87,7 +98,7 @@ KINDS: dict[str, tuple[str, TypeCheck]] = {
     "bool": ("true or false", boolean),
     "str": ("a string", string),
     "layers": ("a non-empty list of positive integers", layers),
-    "device": ("None or a torch device string such as 'cpu' or 'cuda:0'", device),
+    "device": (f"None or a torch device string: {DEVICE_WORDS}", device),
 }
 """The standard kinds: name → (words for messages, type check). Plugins may pass their own."""
 

@@ -20,13 +20,16 @@ Schema versions: 2 records each run's metric table (``runs.metric_table_json``).
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
 import shutil
 import sqlite3
 import tempfile
+import threading
 import time
+import urllib.parse
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -107,6 +110,51 @@ class CellProgress:
     status: str | None
     checkpoints: int
     latest_step: int
+    started: float | None = None
+    """When the cell last began (``time.time()`` of the worker that runs it), ``None`` if never."""
+
+
+_DAMAGED = "restore the directory from a backup, or re-run the suite into a new --out directory"
+
+
+def _sqlite_advice(exc: sqlite3.DatabaseError) -> str:
+    text = str(exc).lower()
+    if "full" in text:
+        return "free some space, or choose another --out"
+    if "readonly" in text or "read-only" in text:
+        return "the store is read-only; copy it to writable storage, or choose another --out"
+    if "unable to open" in text:
+        return "check that the file exists and is readable"
+    if "locked" in text or "busy" in text:
+        return "another process holds the database; wait for it, or choose another --out"
+    return _DAMAGED
+
+
+def _version(value: object, db_path: Path) -> int:
+    """A ``schema_version`` value of the meta table as an integer (anything else: a damaged store)."""
+    try:
+        return int(str(value).strip())
+    except ValueError:
+        raise StoreError(
+            f"{db_path}: the meta table's schema_version is {str(value)[:40]!r}, not an integer: the store "
+            f"is damaged; {_DAMAGED}"
+        ) from None
+
+
+_JSON_KIND = {dict: "an object", list: "an array"}
+
+
+def _json(text: str | None, db_path: Path, where: str, expect: type | None = None) -> Any:
+    """Decode a JSON column, naming the database, the table/row and column when it is not valid."""
+    try:
+        value = json.loads(text) if text is not None else None
+    except (TypeError, ValueError) as exc:
+        raise StoreError(f"{db_path}: {where} is not valid JSON ({exc}); {_DAMAGED}") from None
+    if expect is not None and not isinstance(value, expect):
+        raise StoreError(
+            f"{db_path}: {where} holds a JSON {type(value).__name__}, not {_JSON_KIND[expect]}; {_DAMAGED}"
+        )
+    return value
 
 
 def _clean(value: float | None) -> float | None:
@@ -116,14 +164,135 @@ def _clean(value: float | None) -> float | None:
     return value if math.isfinite(value) else None
 
 
+_UMASK_LOCK = threading.Lock()
+
+
+def current_umask() -> int:
+    """This process's umask, read without changing it where the OS tells (``/proc/self/status``).
+
+    Elsewhere it is read by setting and restoring it under a lock (the only portable way).
+    """
+    try:
+        with open("/proc/self/status", encoding="ascii") as status:
+            for line in status:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return mask
+
+
+def honour_umask(path: Path | str, fd: int | None = None) -> None:
+    """Give a temp file (``tempfile.mkstemp`` makes them 0600) the mode a plain ``open`` would: 0666 & ~umask.
+
+    Results directories are shared (Ray clusters, group storage), so files must be as readable as the
+    user's umask allows.
+    """
+    mode = 0o666 & ~current_umask()
+    if fd is not None:
+        os.fchmod(fd, mode)
+    else:
+        os.chmod(path, mode)
+
+
+def file_error(path: Path, exc: OSError, what: str = "cannot write") -> StoreError:
+    """One line for a failed file operation on ``path``: what failed, why, and what to do."""
+    where = Path(exc.filename) if getattr(exc, "filename", None) else path
+    reason = exc.strerror or str(exc)
+    advice = {
+        errno.ENOSPC: "free some space, or choose another location",
+        errno.EDQUOT: "free some space (disk quota exceeded), or choose another location",
+        errno.EROFS: "the file system is read-only; choose a writable location",
+        errno.EACCES: "you have no permission there; choose a writable location",
+        errno.EPERM: "you have no permission there; choose a writable location",
+        errno.ENOTDIR: "a part of the path is a file, not a directory; choose another location",
+        errno.EEXIST: "a file is in the way of a directory; choose another location",
+        errno.EISDIR: "it is a directory; give a file name",
+    }.get(exc.errno or 0, "check the path and the file system")
+    return StoreError(f"{where}: {what} ({reason}); {advice}")
+
+
+def check_output_file(path: Path, option: str = "--output") -> None:
+    """Refuse an output file path that cannot be a file: a directory, or a path under a file.
+
+    Raises:
+        StoreError: naming the path and what to do.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise StoreError(f"{path}: {option} is a directory; give a file name, e.g. {path / 'report.md'}")
+    for parent in path.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise StoreError(
+                    f"{path}: {option} is under {parent}, which is a file, not a directory; "
+                    f"choose another location"
+                )
+            break
+
+
+def check_output_dir(root: Path, option: str = "--out") -> None:
+    """Refuse a results directory that cannot be written: a file, a path under a file, unwritable.
+
+    Nothing is created. Raises:
+        StoreError: naming the path and what to do.
+    """
+    root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise StoreError(f"{root}: {option} is a file, not a directory; choose a directory for the results")
+    existing = root
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if existing != root and not existing.is_dir():
+        raise StoreError(
+            f"{root}: {option} is under {existing}, which is a file, not a directory; choose another location"
+        )
+    if not os.access(existing, os.W_OK | os.X_OK):
+        why = "the file system is read-only" if _read_only_fs(existing) else "you have no write permission"
+        raise StoreError(f"{root}: cannot write results to {existing} ({why}); choose another {option}")
+
+
+def _read_only_fs(path: Path) -> bool:
+    try:
+        return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):  # pragma: no cover - no statvfs on this platform
+        return False
+
+
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temp file in the same directory, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    """Write ``text`` to ``path`` atomically (temp file in the same directory, then rename).
+
+    The file gets the user's umask (0666 & ~umask), as a plain ``open`` would give it. A path that is a
+    device or a pipe (``/dev/stdout``) is written in place, never replaced by a regular file.
+
+    Raises:
+        StoreError: if ``path`` is a directory, is under a file, or cannot be written (permission,
+            read-only file system, full disk), in one line naming the path.
+    """
+    path = Path(path)
+    check_output_file(path)
+    try:
+        if path.exists() and not path.is_file():  # a device or a pipe: write through it
+            with open(path, "w", encoding="utf-8") as handle:
+                handle.write(text)
+            return
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    except OSError as exc:
+        raise file_error(path, exc) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            honour_umask(tmp, handle.fileno())
             handle.write(text)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise file_error(path, exc) from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -141,9 +310,13 @@ def exclusive_run(root: Path) -> Iterator[None]:
     except ImportError:  # pragma: no cover - no advisory locks on this platform: run unguarded
         yield
         return
-    root.mkdir(parents=True, exist_ok=True)
     path = root / ".lock"
-    with open(path, "a+", encoding="utf-8") as handle:
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        handle = open(path, "a+", encoding="utf-8")  # noqa: SIM115 - closed by the with below
+    except OSError as exc:
+        raise file_error(path, exc, "cannot take the results directory's run lock") from None
+    with handle:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -153,10 +326,14 @@ def exclusive_run(root: Path) -> Iterator[None]:
                 f"{root}: another synbench run (pid {holder}) is writing to this results directory; wait for "
                 f"it to finish, or choose another --out"
             ) from None
-        handle.seek(0)
-        handle.truncate()
-        handle.write(str(os.getpid()))
-        handle.flush()
+        try:
+            handle.seek(0)
+            handle.truncate()
+            handle.write(str(os.getpid()))
+            handle.flush()
+        except OSError as exc:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            raise file_error(path, exc, "cannot take the results directory's run lock") from None
         try:
             yield
         finally:
@@ -170,9 +347,10 @@ class Store:
         root: the results directory.
     """
 
-    def __init__(self, root: Path) -> None:
+    def __init__(self, root: Path, read_only: bool = False) -> None:
         self.root = Path(root)
         self.db_path = self.root / DB_NAME
+        self.read_only = read_only
         self._connection: sqlite3.Connection | None = None
 
     # ---------------------------------------------------------------------------------- opening
@@ -180,29 +358,77 @@ class Store:
     def create(cls, root: Path) -> Store:
         """Open ``root`` for writing, creating the directory and the schema if needed."""
         store = cls(root)
-        store.root.mkdir(parents=True, exist_ok=True)
-        store._check_schema(allow_missing=True, allow_old=True)
-        store.connection.executescript(_SCHEMA)
-        with store.transaction() as db:
-            row = db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-            if row is None:
-                db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
-            elif int(row[0]) in _MIGRATABLE:
-                store._migrate(db, int(row[0]))
-        store._check_schema()
+        try:
+            store.root.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise file_error(store.root, exc, "cannot create the results directory") from None
+        with store._sqlite_errors("cannot write the results store"):
+            existed = store.db_path.is_file() and store.db_path.stat().st_size > 0
+            store._check_schema(allow_missing=True, allow_old=True)
+            if existed:
+                store._check_integrity()
+            store.connection.executescript(_SCHEMA)
+            with store.transaction() as db:
+                row = db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+                if row is None:
+                    db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+                elif _version(row[0], store.db_path) in _MIGRATABLE:
+                    store._migrate(db, int(row[0]))
+            store._check_schema()
         return store
 
     @classmethod
     def open(cls, root: Path) -> Store:
-        """Open an existing results directory for reading."""
-        store = cls(root)
+        """Open an existing results directory for reading: nothing in it is written, ever.
+
+        SQLite opens the database read-only. Where no writer has it open (no ``-wal``/``-shm`` file) or
+        the directory cannot be written, it is opened ``immutable``, so no ``-wal``/``-shm`` file is
+        created: a finished store can be reported from read-only media. The database's integrity is
+        checked first (``PRAGMA quick_check``).
+
+        Raises:
+            StoreError: if ``root`` is not a results directory, or its database is unreadable, damaged
+                or of another schema version.
+        """
+        store = cls(root, read_only=True)
+        if store.root.exists() and not store.root.is_dir():
+            raise StoreError(
+                f"{store.root}: is a file, not a results directory (give the directory that --out named)"
+            )
         if not store.db_path.is_file():
             raise StoreError(
                 f"{store.root}: not a synbench results directory (no {DB_NAME}). "
                 f"Run `synbench run SUITE --out {store.root}` first."
             )
-        store._check_schema(allow_old=True)
+        with store._sqlite_errors("cannot read the results store"):
+            store._check_schema(allow_old=True)
+            store._check_integrity()
         return store
+
+    @contextmanager
+    def _sqlite_errors(self, what: str) -> Iterator[None]:
+        """Turn SQLite's and the file system's errors into one :class:`StoreError` naming the database."""
+        try:
+            yield
+        except StoreError:
+            self.close()
+            raise
+        except sqlite3.DatabaseError as exc:
+            self.close()
+            raise StoreError(f"{self.db_path}: {what} ({exc}); {_sqlite_advice(exc)}") from None
+        except OSError as exc:
+            self.close()
+            raise file_error(self.db_path, exc, what) from None
+
+    def _check_integrity(self) -> None:
+        """Raise :class:`StoreError` if SQLite finds the database damaged (a garbled page, a torn write)."""
+        try:
+            rows = self.connection.execute("PRAGMA quick_check(1)").fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.db_path}: the results database is damaged ({exc}); {_DAMAGED}") from None
+        if rows != [("ok",)]:
+            detail = " ".join(" ".join(str(r[0]) for r in rows).split())[:200]
+            raise StoreError(f"{self.db_path}: the results database is damaged ({detail}); {_DAMAGED}")
 
     def _migrate(self, db: sqlite3.Connection, version: int) -> None:
         """Upgrade a store of an older schema version in place (additive only; inside a transaction)."""
@@ -217,11 +443,15 @@ class Store:
         """The store's schema version (``None`` for a database without synbench's meta table)."""
         try:
             row = self.connection.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-        except sqlite3.OperationalError:
-            return None
-        except sqlite3.DatabaseError as exc:
+        except sqlite3.OperationalError as exc:
+            if "no such table" in str(exc):
+                return None
             raise StoreError(f"{self.db_path}: not a readable synbench database ({exc})") from None
-        return int(row[0]) if row else None
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(
+                f"{self.db_path}: not a readable synbench database ({exc}); {_DAMAGED}"
+            ) from None
+        return _version(row[0], self.db_path) if row else None
 
     def _check_schema(self, allow_missing: bool = False, allow_old: bool = False) -> None:
         try:
@@ -241,12 +471,36 @@ class Store:
 
     @property
     def connection(self) -> sqlite3.Connection:
-        """The SQLite connection (WAL mode, 60 s busy timeout, autocommit outside transactions)."""
+        """The SQLite connection (60 s busy timeout, autocommit outside transactions).
+
+        Writing (:meth:`create`): WAL mode. Reading (:meth:`open`): a read-only connection that never
+        sets the journal mode; see :meth:`open`.
+        """
         if self._connection is None:
-            self._connection = sqlite3.connect(self.db_path, timeout=60.0, isolation_level=None)
-            self._connection.execute("PRAGMA journal_mode=WAL")
+            if self.read_only:
+                self._connection = sqlite3.connect(
+                    self._reader_uri(), timeout=60.0, isolation_level=None, uri=True
+                )
+            else:
+                self._connection = sqlite3.connect(self.db_path, timeout=60.0, isolation_level=None)
+                self._connection.execute("PRAGMA journal_mode=WAL")
             self._connection.execute("PRAGMA foreign_keys=ON")
         return self._connection
+
+    def _reader_uri(self) -> str:
+        """``file:…?mode=ro``, plus ``immutable=1`` unless a writer may be live (a ``-wal``/``-shm`` file)."""
+        uri = "file:" + urllib.parse.quote(str(self.db_path.resolve())) + "?mode=ro"
+        wal = self.db_path.with_name(DB_NAME + "-wal")
+        shm = self.db_path.with_name(DB_NAME + "-shm")
+        live = wal.exists() or shm.exists()
+        if live and (os.access(self.root, os.W_OK) or shm.exists()):
+            return uri  # a run may be writing: read through the WAL, with SQLite's locking
+        if live and wal.stat().st_size > 0:
+            raise StoreError(
+                f"{wal}: the store has writes not yet merged into {DB_NAME}, and its directory is read-only; "
+                f"copy the directory to writable storage and report from there"
+            )
+        return uri + "&immutable=1"
 
     def close(self) -> None:
         """Close the connection."""
@@ -262,7 +516,8 @@ class Store:
         try:
             yield db
         except BaseException:
-            db.execute("ROLLBACK")
+            if db.in_transaction:
+                db.execute("ROLLBACK")
             raise
         db.execute("COMMIT")
 
@@ -277,8 +532,11 @@ class Store:
         """Record a new run of a suite with its cells and metric table; return the run id.
 
         Existing cells are kept. ``metric_table`` is :meth:`synbench.metric_table.MetricTable.as_dict`.
+
+        Raises:
+            StoreError: if the database or ``suite.json`` cannot be written (full disk, read-only).
         """
-        with self.transaction() as db:
+        with self._sqlite_errors("cannot record the run"), self.transaction() as db:
             cursor = db.execute(
                 "INSERT INTO runs (started, profile, suite_json, provenance_json, metric_table_json) "
                 "VALUES (?, ?, ?, ?, ?)",
@@ -330,11 +588,16 @@ class Store:
                 "SELECT cell_id FROM run_cells WHERE run_id = ? ORDER BY position", (row[0],)
             )
         ]
-        table = json.loads(row[3]) if row[3] is not None else legacy_metric_table_v1()
+        where = f"runs.{{}} of run {row[0]}"
+        table = (
+            _json(row[3], self.db_path, where.format("metric_table_json"), dict)
+            if row[3] is not None
+            else legacy_metric_table_v1()
+        )
         return {
             "id": row[0],
-            "suite": json.loads(row[1]),
-            "provenance": json.loads(row[2]),
+            "suite": _json(row[1], self.db_path, where.format("suite_json"), dict),
+            "provenance": _json(row[2], self.db_path, where.format("provenance_json"), dict),
             "metric_table": table,
             "cells": cells,
         }
@@ -359,11 +622,11 @@ class Store:
                 cell_ids,
             )
         }
-        for cid, status in self.connection.execute(
-            f"SELECT id, status FROM cells WHERE id IN ({marks})", cell_ids
+        for cid, status, started in self.connection.execute(
+            f"SELECT id, status, started FROM cells WHERE id IN ({marks})", cell_ids
         ):
             count, step = counts.get(cid, (0, 0))
-            found[cid] = CellProgress(status, count, step)
+            found[cid] = CellProgress(status, count, step, started)
         return found
 
     def cell_dir(self, cell_id: str) -> Path:
@@ -460,9 +723,14 @@ class Store:
         by_id = {}
         for row in rows:
             cell = dict(zip(keys, row, strict=True))
-            cell["agent_params"] = json.loads(cell["agent_params"])
-            cell["hyperparameters"] = json.loads(cell["hyperparameters"])
-            spec = json.loads(cell.pop("spec"))
+            where = f"cells.{{}} of cell {cell['id']}"
+            cell["agent_params"] = _json(
+                cell["agent_params"], self.db_path, where.format("agent_params"), dict
+            )
+            cell["hyperparameters"] = _json(
+                cell["hyperparameters"], self.db_path, where.format("hyperparameters"), dict
+            )
+            spec = _json(cell.pop("spec"), self.db_path, where.format("spec_json"), dict)
             cell["performance"] = spec.get("performance", "distance")
             cell["checkpoint_schedule"] = spec.get("checkpoints", [])
             for key, empty in (("actuators", []), ("joint_pairs", {}), ("dt", None), ("sweep", None)):
@@ -488,7 +756,9 @@ class Store:
         for step, kind, data in db.execute(
             "SELECT step, kind, data_json FROM curves WHERE cell_id = ?", (cell_id,)
         ):
-            curves.setdefault(step, {})[kind] = json.loads(data)
+            curves.setdefault(step, {})[kind] = _json(
+                data, self.db_path, f"curves.data_json of cell {cell_id} step {step} ({kind})", list
+            )
         return [
             {
                 "step": step,

@@ -119,3 +119,33 @@ def test_every_standard_suite_validates_under_every_profile(path):
         suite = load_suite(path, profile)
         cells = expand_cells(suite, load_plugins())
         assert cells and len({c.id for c in cells}) == len(cells)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["../../escape", "/abs/path", "a/b", "", "x\x00y", ".hidden", "a" * 65, "sp ace", "a\\b", "..", "ü"],
+)
+def test_a_suite_name_can_never_become_a_path_outside_results(name, tmp_path):
+    from synbench.suite import parse_suite
+
+    raw = {
+        "suite": {"name": name},
+        "agents": [{"name": "halfcheetah"}],
+        "algorithms": {"sac": {}},
+        "training": {"steps": 10},
+    }
+    with pytest.raises(SuiteError, match=r"suite\.name: .* is not a valid suite name: use 1–64 letters"):
+        parse_suite(raw, "s.toml")
+
+
+@pytest.mark.parametrize("name", ["locomotion", "arm-pd", "v1.2_test", "A" * 64])
+def test_ordinary_suite_names_are_valid(name):
+    from synbench.suite import parse_suite
+
+    raw = {
+        "suite": {"name": name},
+        "agents": [{"name": "x"}],
+        "algorithms": {"sac": {}},
+        "training": {"steps": 10},
+    }
+    assert parse_suite(raw, "s.toml").suite.name == name

@@ -6,6 +6,7 @@ import json
 from collections.abc import Mapping
 from typing import Any, TextIO
 
+from synbench_reports.escaping import csv_cell, markdown, terminal
 from synbench_reports.tables import (
     best_rows,
     column_title,
@@ -13,19 +14,33 @@ from synbench_reports.tables import (
     fmt,
     mean_sd,
     small_sample_note,
+    study_headers,
+    study_rows,
+)
+
+_FLAG_KINDS = (
+    ("travelled", "near-static"),
+    ("signal std", "flat signal"),
+    ("synergy undefined", "undefined synergy"),
+    ("degenerate", "degenerate: identical rollouts, SA maximal"),
 )
 
 
 def _flag_note(report: Mapping[str, Any], label: str) -> str | None:
     cells = [c for c in report["cells"] if c["agent_label"] == label]
-    flagged = sum(1 for c in cells for cp in c["checkpoints"] if cp["flagged"])
+    reasons = [cp["flag_reason"] or "" for c in cells for cp in c["checkpoints"] if cp["flagged"]]
     total = sum(len(c["checkpoints"]) for c in cells)
-    if not flagged:
+    if not reasons:
         return None
+    counts = [
+        f"{sum(key in r for r in reasons)} {kind}"
+        for key, kind in _FLAG_KINDS
+        if any(key in r for r in reasons)
+    ]
     excluded = (report["suite"].get("evaluation") or {}).get("exclude_flagged")
     how = "excluded from" if excluded else "included in"
     areas = "/".join(m["label"] for m in report["metrics"] if m.get("respects_flags")) or "the synergy areas"
-    return f"{flagged} of {total} checkpoints flagged near-static ({how} {areas})."
+    return f"{len(reasons)} of {total} checkpoints flagged ({', '.join(counts)}; {how} {areas})."
 
 
 def _windows_note(report: Mapping[str, Any], label: str) -> str | None:
@@ -50,16 +65,17 @@ class RichReporter:
     def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
         """Print the leaderboard tables to ``stream``."""
         from rich.console import Console
-        from rich.markup import escape
         from rich.table import Table
+
+        escape = terminal  # every user or plugin string: no markup, no control characters
 
         # a terminal gets its own width; a file or pipe gets one wide enough for 8 "mean ± sd" columns
         width = None if getattr(stream, "isatty", lambda: False)() else 160
         console = Console(file=stream, width=width)
         suite = report["suite"]["suite"]
         console.print(
-            f"[bold]{suite['name']}[/] — profile {report['suite'].get('profile') or '-'}, "
-            f"{report['test']} test (Holm-adjusted in brackets)",
+            f"[bold]{escape(suite['name'])}[/] — profile {escape(report['suite'].get('profile') or '-')}, "
+            f"{escape(report['test'])} test (Holm-adjusted in brackets)",
             highlight=False,
         )
         for table in report["tables"]:
@@ -76,7 +92,7 @@ class RichReporter:
                     for v, c in zip(values, table["columns"], strict=True)
                 ]
                 n = str(row["n"]) + (f" (+{row['pending']} pending)" if row["pending"] else "")
-                out.add_row(escape(row["algorithm"]), n, *values)
+                out.add_row(escape(row["algorithm"]), n, *values)  # values: formatted numbers only
             for cells in comparison_rows(table):
                 out.add_row(
                     f"[dim]p: {escape(cells[0])}[/]", "", *[f"[dim]{escape(c)}[/]" for c in cells[1:]]
@@ -89,6 +105,13 @@ class RichReporter:
             ):
                 if note:
                     console.print(f"  [dim]{escape(note)}[/]", highlight=False)
+        for study in report.get("studies", []):
+            out = Table(title=escape(study["title"]), title_justify="left")
+            for header in study_headers(study):
+                out.add_column(escape(header))
+            for cells in study_rows(study):
+                out.add_row(*(escape(c) for c in cells))
+            console.print(out)
 
 
 class MarkdownReporter:
@@ -101,12 +124,15 @@ class MarkdownReporter:
         """Write one Markdown table per agent to ``stream``."""
         suite = report["suite"]["suite"]
         stream.write(
-            f"# {suite['name']}\n\nProfile: {report['suite'].get('profile') or '-'}; test: "
-            f"{report['test']} (Holm-adjusted p in brackets). Values are mean ± sd over seeds.\n"
+            f"# {markdown(suite['name'])}\n\nProfile: {markdown(report['suite'].get('profile') or '-')}; "
+            f"test: {markdown(report['test'])} (Holm-adjusted p in brackets). "
+            "Values are mean ± sd over seeds.\n"
         )
         for table in report["tables"]:
-            headers = ["algorithm", "n"] + [column_title(table, c, report["units"]) for c in table["columns"]]
-            stream.write(f"\n## {table['agent']}\n\n| " + " | ".join(headers) + " |\n")
+            headers = ["algorithm", "n"] + [
+                markdown(column_title(table, c, report["units"])) for c in table["columns"]
+            ]
+            stream.write(f"\n## {markdown(table['agent'])}\n\n| " + " | ".join(headers) + " |\n")
             stream.write("|" + "|".join(["---"] + ["---:"] * (len(headers) - 1)) + "|\n")
             best = {column: best_rows(table, column) for column in table["columns"]}
             for i, row in enumerate(table["rows"]):
@@ -114,9 +140,9 @@ class MarkdownReporter:
                 values = [
                     f"**{v}**" if i in best[c] else v for v, c in zip(values, table["columns"], strict=True)
                 ]
-                stream.write("| " + " | ".join([row["algorithm"], str(row["n"]), *values]) + " |\n")
+                stream.write("| " + " | ".join([markdown(row["algorithm"]), str(row["n"]), *values]) + " |\n")
             for cells in comparison_rows(table):
-                stream.write("| " + " | ".join([f"p: {cells[0]}", "", *cells[1:]]) + " |\n")
+                stream.write("| " + " | ".join([f"p: {markdown(cells[0])}", "", *cells[1:]]) + " |\n")
             notes = [
                 n
                 for n in (
@@ -127,7 +153,13 @@ class MarkdownReporter:
                 if n
             ]
             if notes:
-                stream.write("\n" + "\n".join(f"- {n}" for n in notes) + "\n")
+                stream.write("\n" + "\n".join(f"- {markdown(n)}" for n in notes) + "\n")
+        for study in report.get("studies", []):
+            headers = [markdown(h) for h in study_headers(study)]
+            stream.write(f"\n## {markdown(study['title'])}\n\n| " + " | ".join(headers) + " |\n")
+            stream.write("|" + "|".join(["---"] * len(headers)) + "|\n")
+            for cells in study_rows(study):
+                stream.write("| " + " | ".join(markdown(c) for c in cells) + " |\n")
 
 
 class JsonReporter:
@@ -162,18 +194,37 @@ class CsvReporter:
                 "" if cell["run_metrics"].get(m) is None else repr(cell["run_metrics"][m]) for m in metrics
             ]
             params = json.dumps(cell["agent_params"], sort_keys=True)
-            writer.writerow(
-                [
-                    cell["id"],
-                    cell["agent"],
-                    cell["agent_label"],
-                    params,
-                    cell["algorithm"],
-                    cell["seed"],
-                    cell["status"],
-                    *values,
-                ]
-            )
+            text = (cell["id"], cell["agent"], cell["agent_label"], params, cell["algorithm"])
+            writer.writerow([*(csv_cell(t) for t in text), cell["seed"], csv_cell(cell["status"]), *values])
+
+
+class CsvStudiesReporter:
+    """The study views in long format: one CSV row per study row × summarised metric."""
+
+    name = "csv-studies"
+    description = "study views (sweeps, controller vs training, gaits) as long-format CSV"
+
+    def render(self, report: Mapping[str, Any], stream: TextIO) -> None:
+        """Write ``study, title, <keys as JSON>, metric, unit, mean, sd, n`` rows."""
+        import csv
+
+        writer = csv.writer(stream, lineterminator="\n")
+        writer.writerow(["study", "title", "keys", "metric", "unit", "mean", "sd", "n"])
+        for study in report.get("studies", []):
+            summaries = [c for c in study["columns"] if c.get("summary")]
+            plain = [c["key"] for c in study["columns"] if not c.get("summary")]
+            for row in study["rows"]:
+                keys = json.dumps({k: row.get(k) for k in plain}, sort_keys=True, default=str)
+                for column in summaries:
+                    value = row.get(column["key"]) or {}
+                    writer.writerow(
+                        [
+                            *(csv_cell(t) for t in (study["kind"], study["title"], keys, column["key"])),
+                            csv_cell(column.get("unit", "")),
+                            *("" if value.get(k) is None else repr(value[k]) for k in ("mean", "sd")),
+                            value.get("n", 0),
+                        ]
+                    )
 
 
 def _jsonable(value: Any) -> Any:
@@ -182,4 +233,4 @@ def _jsonable(value: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-__all__ = ["CsvReporter", "JsonReporter", "MarkdownReporter", "RichReporter", "fmt"]
+__all__ = ["CsvReporter", "CsvStudiesReporter", "JsonReporter", "MarkdownReporter", "RichReporter", "fmt"]

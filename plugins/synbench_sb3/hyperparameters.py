@@ -73,12 +73,26 @@ def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> P
 # --------------------------------------------------------------------------------------------------
 _POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
 
+MAX_BUFFER_SIZE = 100_000_000
+"""Largest ``buffer_size``: SB3's ReplayBuffer allocates its arrays for every transition when the model is
+built (observations and next observations in the observation dtype, float64 for the MuJoCo robots, plus
+actions, rewards and dones): about 300 bytes per HalfCheetah transition, so 30 GB at 1e8, the most a large
+workstation can reserve (100 × the thesis's 1e6; pages are only touched as transitions are stored, at most
+``steps`` of them). 1e12 would ask for ~300 TB and fail at allocation after the run had started."""
+
 
 def _common(learning_rate: float, learning_starts: int) -> tuple[ParameterSpec, ...]:
     return (
         _h("learning_rate", learning_rate, "number", "Adam step size of every optimiser", **_POSITIVE),
         _h("batch_size", 256, "int", "transitions per gradient step", minimum=1),
-        _h("buffer_size", 1_000_000, "int", "replay buffer capacity (transitions)", minimum=1),
+        _h(
+            "buffer_size",
+            1_000_000,
+            "int",
+            "replay buffer capacity (transitions)",
+            minimum=1,
+            maximum=MAX_BUFFER_SIZE,
+        ),
         _h("gamma", 0.99, "number", "discount factor per env step", minimum=0.0, maximum=1.0),
         _h("tau", 0.005, "number", "Polyak coefficient of the target networks", maximum=1.0, **_POSITIVE),
         _h("learning_starts", learning_starts, "int", "env steps of uniform random actions first", minimum=0),

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict
+from typing import TYPE_CHECKING
 
 import typer
 from rich.console import Console
 from rich.table import Table
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.plugins import Plugins
 
 
 def plugins_command(
@@ -29,6 +33,18 @@ def plugins_command(
         status = f"[{style}]{s.status}[/]" + (f"\n{s.error}" if s.error else "")
         table.add_row(s.name, s.distribution or "-", s.version or "-", status, registered or "-")
     Console().print(table)
+
+
+def warn_broken_plugins(plugins: Plugins) -> None:
+    """One warning line on stderr per broken plugin (it was skipped; the command goes on)."""
+    for status in plugins.statuses.values():
+        if status.status == "broken":
+            typer.echo(
+                f"warning: plugin '{status.name}' is broken and was skipped "
+                f"({' '.join(str(status.error).split())}); "
+                f"see `synbench plugins`",
+                err=True,
+            )
 
 
 def register(app: typer.Typer) -> None:
