@@ -1,18 +1,55 @@
-"""Rollout collection: R deterministic rollouts of T steps of one policy on a separate, seeded env."""
+"""Rollout collection: R deterministic rollouts of T steps of one policy on separate, seeded envs.
+
+Two ways, with the same records:
+
+- **one after another** (the default): rollout r resets the evaluation env with ``seed + r`` and calls
+  ``policy.act`` once per step;
+- **in lockstep** (``evaluation.batched_rollouts = true``, for a policy with ``act_batch``): R envs, reset
+  with the same seeds, step together, with one batched policy call per step for all rollouts still
+  running. A policy whose ``act_batch`` maps each row as ``act`` maps it (numpy controllers, for
+  example) gives bit-identical rollouts; a neural network usually does not, because a batched matrix
+  product rounds differently from R single-row ones (measured for a torch MLP: up to 6e-8 in float32
+  actions), which a chaotic simulation can amplify. That is why lockstep is opt-in and changes a cell's id.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from synbench.api import REQUIRED_SIGNALS, SIGNALS_KEY, Policy
+from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS, SIGNALS_KEY, Policy
 from synbench.errors import SynbenchError
 from synbench.rollout import RolloutBatch
 
 
+class _Recorder:
+    """The per-step records of one rollout (lists of arrays, stacked by :meth:`RolloutCollector.collect`)."""
+
+    def __init__(self, reset_info: dict[str, Any]) -> None:
+        self.reset_qpos = reset_info.get(SIGNALS_KEY, {}).get("qpos")
+        self.record: dict[str, list[Any]] = {k: [] for k in ("action", "reward", *REQUIRED_SIGNALS)}
+        self.optional: dict[str, list[Any]] = {}
+
+    def add(self, action: np.ndarray, reward: float, info: dict[str, Any]) -> None:
+        signals = info[SIGNALS_KEY]
+        if not self.record["qpos"]:  # index 0 is the reset state (or the first state, if not reported)
+            self.record["qpos"].append(signals["qpos"] if self.reset_qpos is None else self.reset_qpos)
+        self.record["action"].append(action)
+        self.record["reward"].append(float(reward))
+        for key in REQUIRED_SIGNALS:
+            self.record[key].append(signals[key])
+        for key in OPTIONAL_SIGNALS:
+            if key in signals:
+                self.optional.setdefault(key, []).append(signals[key])
+
+    def result(self) -> dict[str, list[Any]]:
+        return {**self.record, **self.optional}
+
+
 class RolloutCollector:
-    """Collects R deterministic rollouts of T steps on its own env, seeded independently of training.
+    """Collects R deterministic rollouts of T steps on its own envs, seeded independently of training.
 
     Args:
         env: the evaluation env (never used for training).
@@ -20,14 +57,30 @@ class RolloutCollector:
         steps: T.
         seed: rollout r resets with seed ``seed + r``, so every checkpoint sees the same start states.
         dt: seconds per env step.
+        make_env: builds the further R − 1 envs that lockstep collection needs (built once, on first use).
+        batched: collect in lockstep when the policy has ``act_batch`` (and no ``observe_env``).
     """
 
-    def __init__(self, env: Any, rollouts: int, steps: int, seed: int, dt: float) -> None:
+    def __init__(
+        self,
+        env: Any,
+        rollouts: int,
+        steps: int,
+        seed: int,
+        dt: float,
+        make_env: Callable[[], Any] | None = None,
+        batched: bool = False,
+    ) -> None:
         self.env, self.rollouts, self.steps, self.seed, self.dt = env, rollouts, steps, seed, dt
+        self.make_env, self.batched = make_env, batched
+        self._extra_envs: list[Any] = []
 
     def collect(self, policy: Policy) -> RolloutBatch:
         """Run the rollouts; if any terminates early, all are cut to the shortest length."""
-        records = [self._one(policy, self.seed + r) for r in range(self.rollouts)]
+        if self.uses_lockstep(policy):
+            records = self._lockstep(policy)
+        else:
+            records = [self._one(policy, self.seed + r) for r in range(self.rollouts)]
         shortest = min(len(rec["reward"]) for rec in records)
         if shortest < 2:
             raise SynbenchError(
@@ -40,28 +93,55 @@ class RolloutCollector:
         }
         return RolloutBatch(dt=self.dt, **stacked)
 
+    def uses_lockstep(self, policy: Policy) -> bool:
+        """Whether :meth:`collect` runs ``policy`` in lockstep (batched, with ``act_batch``)."""
+        return (
+            self.batched
+            and self.make_env is not None
+            and callable(getattr(policy, "act_batch", None))
+            and getattr(policy, "observe_env", None) is None  # a model-based controller reads one env
+        )
+
+    def close(self) -> None:
+        """Close the envs this collector built (not the one it was given)."""
+        for env in self._extra_envs:
+            env.close()
+        self._extra_envs = []
+
     def _one(self, policy: Policy, seed: int) -> dict[str, list[Any]]:
         obs, reset_info = self.env.reset(seed=seed)
         observe = getattr(policy, "observe_env", None)
         if observe is not None:  # a model-based controller reads the plant's state (see api.Policy)
             observe(self.env)
-        record: dict[str, list[Any]] = {k: [] for k in ("action", "reward", *REQUIRED_SIGNALS)}
-        reset_qpos = reset_info.get(SIGNALS_KEY, {}).get("qpos")
-        optional: dict[str, list[Any]] = {}
+        recorder = _Recorder(reset_info)
         for _ in range(self.steps):
             action = np.asarray(policy.act(obs), dtype=float)
             obs, reward, terminated, _truncated, info = self.env.step(action)
-            signals = info[SIGNALS_KEY]
-            if not record["qpos"]:  # index 0 is the reset state (or the first state, if not reported)
-                record["qpos"].append(signals["qpos"] if reset_qpos is None else reset_qpos)
-            record["action"].append(action)
-            record["reward"].append(float(reward))
-            for key in REQUIRED_SIGNALS:
-                record[key].append(signals[key])
-            for key in ("task_error", "contacts"):
-                if key in signals:
-                    optional.setdefault(key, []).append(signals[key])
+            recorder.add(action, reward, info)
             if terminated:
                 break
-        record.update(optional)
-        return record
+        return recorder.result()
+
+    def _lockstep(self, policy: Any) -> list[dict[str, list[Any]]]:
+        assert self.make_env is not None
+        while len(self._extra_envs) < self.rollouts - 1:
+            self._extra_envs.append(self.make_env())
+        envs = [self.env, *self._extra_envs[: self.rollouts - 1]]
+        observations, recorders = [], []
+        for r, env in enumerate(envs):
+            obs, reset_info = env.reset(seed=self.seed + r)
+            observations.append(obs)
+            recorders.append(_Recorder(reset_info))
+        running = list(range(self.rollouts))
+        for _ in range(self.steps):
+            if not running:
+                break
+            actions = np.asarray(policy.act_batch(np.stack([observations[r] for r in running])), dtype=float)
+            still = []
+            for r, action in zip(running, actions, strict=True):
+                observations[r], reward, terminated, _truncated, info = envs[r].step(action)
+                recorders[r].add(action, reward, info)
+                if not terminated:
+                    still.append(r)
+            running = still
+        return [recorder.result() for recorder in recorders]

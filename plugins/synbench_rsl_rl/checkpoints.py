@@ -75,6 +75,18 @@ class RslRlPolicy:
         action = np.clip(mean[0].numpy().astype(np.float64), self._low, self._high)
         return action.astype(np.float32).reshape(self._shape)
 
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Map B observations, shape (B, obs_dim), to B actions (B, *action shape) in one forward pass.
+
+        Row b equals ``act(observations[b])`` up to float32 rounding of the batched matrix products.
+        """
+        batch = np.asarray(observations, dtype=np.float32)
+        flat = torch.as_tensor(batch.reshape(batch.shape[0], -1))
+        with torch.inference_mode():
+            mean = self.model(flat)
+        actions = np.clip(mean.numpy().astype(np.float64), self._low, self._high)
+        return actions.astype(np.float32).reshape(batch.shape[0], *self._shape)
+
     def save(self, path: Path) -> Path:
         """Write the runner's state with ``OnPolicyRunner.save``: actor, critic, optimiser, iteration.
 

@@ -55,6 +55,14 @@ class SB3Policy:
         action, _ = self.sb3_policy.predict(observation, deterministic=True)
         return action
 
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Map B observations, shape (B, obs_dim), to B actions, shape (B, A), in one forward pass.
+
+        Row b equals ``act(observations[b])`` up to float32 rounding of the batched matrix products.
+        """
+        actions, _ = self.sb3_policy.predict(np.asarray(observations), deterministic=True)
+        return actions
+
     def save(self, path: Path) -> Path:
         """Write the model (``model.save``: parameters, optimisers, hyperparameters; no replay buffer).
 
