@@ -30,8 +30,11 @@ class CellJob:
         store_root: the results directory.
         metric_names: the per-checkpoint metrics to compute, in metric-table order.
         num_threads: CPU threads the algorithm may use.
-        save_models: store each checkpoint's model file.
+        save_models: ``False``: no model files at all, whatever ``keep_models`` says.
         plugins: the plugin selection the worker rebuilds (the same set the run was planned with).
+        keep_models: which checkpoints' model files are stored: ``"all"``, ``"last"`` (only the final
+            checkpoint of the cell's schedule, decided when ``on_checkpoint`` is called, the only time a
+            policy may be saved) or ``"none"``.
     """
 
     cell: Cell
@@ -40,6 +43,13 @@ class CellJob:
     num_threads: int
     save_models: bool = True
     plugins: PluginSelection = field(default_factory=PluginSelection)
+    keep_models: str = "all"
+
+    def keeps_model(self, step: int) -> bool:
+        """Whether the checkpoint at ``step`` env steps stores its model file."""
+        if not self.save_models or self.keep_models == "none":
+            return False
+        return self.keep_models == "all" or step == self.cell.schedule.checkpoints[-1]
 
 
 @dataclass(frozen=True)
@@ -96,6 +106,8 @@ class CellRunner:
             self.settings.steps,
             self.settings.seed + 1000 * cell.seed,
             self.info.dt,
+            make_env=lambda: self.agent.make_env(cell.agent_params),
+            batched=self.settings.batched_rollouts,
         )
         workdir = self.store.cell_dir(cell.id) / "scratch"
         workdir.mkdir(parents=True, exist_ok=True)
@@ -115,6 +127,7 @@ class CellRunner:
         try:
             self.algorithm.train(context)
         finally:
+            self.collector.close()
             eval_env.close()
         if self.steps_seen != list(cell.schedule.checkpoints):
             raise SynbenchError(
@@ -136,7 +149,7 @@ class CellRunner:
         values = {metric.name: metric.compute(batch, self.info, self.settings) for metric in self.metrics}
         cell_dir = self.store.cell_dir(self.job.cell.id)
         rollout_file = batch.save(cell_dir / "rollouts" / f"{step}.npz")
-        model_file = policy.save(cell_dir / "models" / f"{step}") if self.job.save_models else None
+        model_file = policy.save(cell_dir / "models" / f"{step}") if self.job.keeps_model(step) else None
         elapsed = time.perf_counter() - started
         self.eval_seconds += elapsed
         self.store.add_checkpoint(

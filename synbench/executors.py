@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -9,10 +10,27 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Any
+from typing import Any, NamedTuple
 
 PARENT_POLL_SECONDS = 0.2
 """How often a worker checks that its parent is alive where the OS cannot tell it (non-Linux)."""
+
+_STOPPERS: dict[int, Callable[[], None]] = {}
+_STOPPERS_LOCK = threading.Lock()
+
+
+def stop_all() -> None:
+    """Stop the work every executor has in flight (Ctrl-C, SIGTERM): called before the process exits.
+
+    The CLI ends an interrupted run with ``os._exit``, which runs no ``finally`` and no ``atexit``; work
+    that does not die with this process by itself (Ray tasks) is cancelled here. Never raises.
+    """
+    with _STOPPERS_LOCK:
+        stoppers = list(_STOPPERS.values())
+        _STOPPERS.clear()
+    for stop in stoppers:
+        with contextlib.suppress(Exception):  # best effort on the way out
+            stop()
 
 
 def die_with_parent(parent_pid: int) -> None:
@@ -43,9 +61,76 @@ def die_with_parent(parent_pid: int) -> None:
 
 
 def threads_per_worker(workers: int, cores: int | None = None) -> int:
-    """CPU threads each of ``workers`` processes may use so that workers × threads <= cores (>= 1)."""
+    """CPU threads each of ``workers`` processes may use so that workers × threads <= cores (>= 1).
+
+    The policy before :func:`worker_plan` (``cores // workers``); runs no longer use it.
+    """
     cores = cores or os.cpu_count() or 1
     return max(1, cores // max(1, workers))
+
+
+AUTO = "auto"
+"""``--workers auto`` / ``execute(workers="auto")``: as many workers as cores and cells allow."""
+
+
+class WorkerPlan(NamedTuple):
+    """How many cells run at once and how many CPU threads each may use (see :func:`worker_plan`)."""
+
+    workers: int
+    threads: int
+
+
+def available_cores() -> int:
+    """CPU cores this process may run on (at least 1).
+
+    Its affinity mask where the OS has one (taskset, Slurm cpusets), else ``os.cpu_count()``.
+    """
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def worker_plan(
+    requested: int | str | None, cells: int, cores: int | None = None, threads: int | None = None
+) -> WorkerPlan:
+    """Workers and torch/JAX threads per worker for a run of ``cells`` cells on ``cores`` cores.
+
+    ``requested`` is ``"auto"`` (or ``None``): ``min(cores, cells)`` workers, at least 1; or a number of
+    workers (>= 1), used as given. Each worker gets ``threads`` CPU threads (>= 1), by default **one**.
+
+    Why one thread per process, and as many processes as cores: the algorithms here train small MLPs
+    at batch sizes where an intra-op thread pool buys little, and a pool of spinning threads collapses
+    as soon as anything else wants the cores. Measured on a 2-core machine: the old policy (``--workers
+    1`` gave its cell ``cores // workers`` = 2 threads) trained an Arm2D SAC cell at ≈ 5 env steps/s next
+    to two other busy processes, while ``--workers 2`` with 1 thread each ran ≈ 36 env steps/s per cell
+    under the same load; unloaded, 2 processes × 2 threads gave 16 env steps/s combined against 168
+    with 1 thread each. So cells, not threads, are what a run spreads over the cores.
+
+    Workers × threads above ``cores`` is allowed (the caller warns: see :func:`oversubscribed`).
+
+    Raises:
+        ValueError: ``requested`` is neither ``"auto"`` nor an integer >= 1, or ``threads`` < 1.
+    """
+    cores = cores if cores is not None else available_cores()
+    if threads is None:
+        threads = 1
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads per worker must be an integer >= 1 (got {threads!r})")
+    if requested is None or requested == AUTO:
+        return WorkerPlan(max(1, min(max(1, cores), cells)), threads)
+    if isinstance(requested, str) and requested.strip().isdigit():
+        requested = int(requested)
+    if isinstance(requested, bool) or not isinstance(requested, int) or requested < 1:
+        raise ValueError(f"workers must be 'auto' or an integer >= 1 (got {requested!r})")
+    return WorkerPlan(requested, threads)
+
+
+def oversubscribed(plan: WorkerPlan, cores: int | None = None, cells: int | None = None) -> bool:
+    """Whether ``plan`` asks for more threads than there are cores (counting at most ``cells`` workers)."""
+    cores = cores if cores is not None else available_cores()
+    workers = plan.workers if cells is None else min(plan.workers, max(1, cells))
+    return workers * plan.threads > cores
 
 
 class LocalExecutor:
@@ -82,6 +167,10 @@ class RayExecutor:
     at most ``workers`` cells are in flight at once. Every task writes its results into the same results
     directory, so on a multi-node cluster ``--out`` must be on storage every node sees (e.g. NFS). Needs
     the ``ray`` extra: ``pip install "synbench[ray]"``.
+
+    On an interrupt (Ctrl-C, SIGTERM: :func:`stop_all`), an error or an early close, every pending task
+    is cancelled with ``ray.cancel(force=True)``, and a Ray instance that this executor started is shut
+    down; nothing keeps training (and writing into the results directory) after ``synbench run`` ends.
     """
 
     name = "ray"
@@ -99,7 +188,8 @@ class RayExecutor:
             raise DependencyNotInstalled(
                 'the ray executor needs Ray: run `pip install "synbench[ray]"`'
             ) from None
-        if not ray.is_initialized():
+        started = not ray.is_initialized()
+        if started:
             ray.init(
                 address=os.environ.get("RAY_ADDRESS"),
                 include_dashboard=False,
@@ -107,11 +197,33 @@ class RayExecutor:
                 configure_logging=False,
             )
         pending: list[Any] = []
+        stopped = threading.Event()
+
+        def stop() -> None:
+            """Cancel every task still pending (force: kill its worker) and end a Ray this map started."""
+            if stopped.is_set():
+                return
+            stopped.set()
+            for ref in list(pending):
+                with contextlib.suppress(Exception):  # already finished or gone
+                    ray.cancel(ref, force=True)
+            if started and ray.is_initialized():
+                ray.shutdown()
+
+        key = id(stop)
+        with _STOPPERS_LOCK:
+            _STOPPERS[key] = stop
         queue = list(items)
-        while queue or pending:
-            while queue and len(pending) < max(1, workers):
-                item = queue.pop(0)
-                cpus = max(1, int(getattr(item, "num_threads", 1)))
-                pending.append(ray.remote(num_cpus=cpus)(function).remote(item))
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
+        try:
+            while queue or pending:
+                while queue and len(pending) < max(1, workers):
+                    item = queue.pop(0)
+                    cpus = max(1, int(getattr(item, "num_threads", 1)))
+                    pending.append(ray.remote(num_cpus=cpus)(function).remote(item))
+                done, rest = ray.wait(pending, num_returns=1)
+                pending[:] = rest
+                yield ray.get(done[0])
+        finally:  # normal end, an error, KeyboardInterrupt, or the consumer closed the generator
+            with _STOPPERS_LOCK:
+                _STOPPERS.pop(key, None)
+            stop()

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import typer
@@ -10,25 +13,154 @@ from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.text import Text
 
+from synbench.cell_runner import CellOutcome
 from synbench.errors import SynbenchError
+from synbench.executors import AUTO, available_cores, oversubscribed, worker_plan
+from synbench.runner import KEEP_MODELS, execute, plan_run
 from synbench.runner import Progress as RunProgress
-from synbench.runner import execute, plan_run
+
+LOG_INTERVAL_SECONDS = 30.0
+"""Plain progress lines (stderr not a terminal): at most one checkpoint line per cell per this many
+seconds, plus one line when each cell ends."""
+
+
+def _clock(seconds: float | None) -> str:
+    if seconds is None:
+        return "--"
+    minutes, secs = divmod(int(seconds), 60)
+    return f"{minutes // 60}:{minutes % 60:02d}:{secs:02d}"
 
 
 def _format_eta(seconds: float | None) -> str:
-    if seconds is None:
-        return "ETA --"
-    minutes, secs = divmod(int(seconds), 60)
-    return f"ETA {minutes // 60}:{minutes % 60:02d}:{secs:02d}"
+    return f"ETA {_clock(seconds)}"
+
+
+class ProgressLines:
+    """Progress as plain log lines, for a stderr that is not a terminal (cluster jobs, nohup, CI).
+
+    One line per cell checkpoint, at most one per cell every ``interval`` seconds (the first checkpoint
+    of a cell always gets one), and one line when a cell ends, done or failed. Each line is
+    ``progress: key=value ...`` with no terminal control characters, e.g.::
+
+        progress: cell=F3-fake-algo-s0-1a2b3c4d5e status=running steps=200/300 checkpoints=2/3 \
+            steps_per_s=412.7 elapsed=0:00:01 cells_done=0/6 eta=0:00:09
+
+    ``steps_per_s`` is env steps per second of the cell's wall time (training and evaluation); ``eta``
+    is the run's, extrapolated from its checkpoints; an unknown value is ``-``.
+    """
+
+    def __init__(
+        self,
+        write: Callable[[str], None],
+        interval: float = LOG_INTERVAL_SECONDS,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.write, self.interval, self.clock = write, interval, clock
+        self.last_line: dict[str, float] = {}
+        self.seen: dict[str, int] = {}
+        self.ended: set[str] = set()
+
+    def __call__(self, progress: RunProgress) -> None:
+        """Print the lines this poll calls for."""
+        now = self.clock()
+        done_cells = len(progress.finished)
+        for outcome in progress.finished:
+            if outcome.cell_id not in self.ended:
+                self.ended.add(outcome.cell_id)
+                state = progress.cells.get(outcome.cell_id)
+                steps = (state.total_steps if outcome.status == "done" else state.step) if state else None
+                self._line(progress, outcome.cell_id, outcome.status, steps, outcome.seconds, len(self.ended))
+        for cell_id, state in progress.cells.items():
+            if cell_id in self.ended or state.status != "running" or state.checkpoints == 0:
+                continue
+            if state.checkpoints <= self.seen.get(cell_id, 0):
+                continue
+            if now - self.last_line.get(cell_id, -float("inf")) < self.interval:
+                continue
+            self.seen[cell_id], self.last_line[cell_id] = state.checkpoints, now
+            self._line(progress, cell_id, "running", state.step, state.elapsed, done_cells)
+
+    def _line(
+        self,
+        progress: RunProgress,
+        cell_id: str,
+        status: str,
+        steps: int | None,
+        elapsed: float | None,
+        done_cells: int,
+    ) -> None:
+        state = progress.cells.get(cell_id)
+        total = state.total_steps if state else None
+        checkpoints = f"{state.checkpoints}/{state.total_checkpoints}" if state else "-"
+        rate = f"{steps / elapsed:.1f}" if steps is not None and elapsed else "-"
+        eta = "0:00:00" if len(progress.finished) == len(progress.cells) else _clock(progress.eta)
+        eta = eta.replace("--", "-")
+        self.write(
+            f"progress: cell={cell_id} status={status} steps={'-' if steps is None else steps}/"
+            f"{'-' if total is None else total} checkpoints={checkpoints} steps_per_s={rate} "
+            f"elapsed={_clock(elapsed).replace('--', '-')} cells_done={done_cells}/{len(progress.cells)} "
+            f"eta={eta}"
+        )
+
+
+def _print_line(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def _workers_option(value: str) -> str:
+    if value != AUTO and not (value.isdigit() and int(value) >= 1):
+        raise typer.BadParameter(f"must be 'auto' or a whole number >= 1 (got {value!r})")
+    return value
+
+
+def _keep_models_option(value: str | None) -> str | None:
+    if value is not None and value not in KEEP_MODELS:
+        raise typer.BadParameter(f"must be one of {', '.join(KEEP_MODELS)} (got {value!r})")
+    return value
+
+
+def _workers_text(requested: str, workers: int, threads: int, cores: int, cells: int, given: bool) -> str:
+    """The plan line's part on workers: ``workers: auto → 2 (2 cores, 4 cells to run), 1 thread each``."""
+    chosen = f"auto → {workers} ({cores} cores, {cells} cells to run)" if requested == AUTO else str(workers)
+    each = f"{threads} thread{'s' if threads != 1 else ''} each" + (" (--threads)" if given else "")
+    return f"workers: {chosen}, {each}"
 
 
 def run(
     suite: Path = typer.Argument(..., help="Suite file (TOML), e.g. suites/locomotion.toml."),
     algo: list[str] = typer.Option(None, "--algo", help="Run only this algorithm (repeatable)."),
+    only: list[str] = typer.Option(
+        None,
+        "--only",
+        metavar="KEY=V1,V2",
+        help=(
+            "Run a slice: cells whose KEY (agent, label, algo, seed or an agent parameter) is one of the "
+            "values, e.g. --only dof=2,8 (repeatable; options AND, values OR)."
+        ),
+    ),
     profile: str = typer.Option(None, "--profile", help="Profile: paper, quick or smoke."),
-    seeds: int = typer.Option(None, "--seeds", min=1, help="Override the number of seeds (0..N−1)."),
+    seeds: int = typer.Option(None, "--seeds", help="Override the number of seeds (0..N−1; 1 to 10000)."),
     out: Path = typer.Option(None, "--out", help="Results directory (default results/<suite name>)."),
-    workers: int = typer.Option(1, "--workers", min=1, help="Cells run in parallel processes."),
+    workers: str = typer.Option(
+        AUTO,
+        "--workers",
+        metavar="N|auto",
+        callback=_workers_option,
+        help="Cells run in parallel processes; auto: one per core, at most one per cell to run.",
+    ),
+    threads: int = typer.Option(
+        None,
+        "--threads",
+        min=1,
+        help="Torch/JAX threads per worker (default 1; see docs/scaling.md).",
+    ),
+    keep_models: str = typer.Option(
+        None,
+        "--keep-models",
+        metavar="all|last|none",
+        callback=_keep_models_option,
+        help="Model files kept: every checkpoint's, the last one's, or none (default: the suite's).",
+    ),
     executor: str = typer.Option("local", "--executor", help="Where cells run: local, ray, ..."),
     force: bool = typer.Option(False, "--force", help="Recompute cells that are already finished."),
     report_format: str = typer.Option("rich", "--format", help="Leaderboard format at the end."),
@@ -38,24 +170,66 @@ def run(
 
     Re-running the same command skips finished cells and redoes unfinished ones.
     """
+    from synbench.cli.plugins import warn_broken_plugins
     from synbench.cli.report import render_report
     from synbench.plugins import load_plugins
 
     plugins = load_plugins()
+    warn_broken_plugins(plugins)
     plugins.reporters.get(report_format)
     plugins.executors.get(executor)
     plan = plan_run(
-        suite, profile=profile, algorithms=algo or None, seeds=seeds, out=out, force=force, plugins=plugins
+        suite,
+        profile=profile,
+        algorithms=algo or None,
+        seeds=seeds,
+        out=out,
+        force=force,
+        plugins=plugins,
+        only=only or None,
     )
     console = Console(stderr=True, quiet=quiet)
+    selected = (
+        "" if plan.suite_cells is None else f" (--only selected {len(plan.cells)} of {plan.suite_cells})"
+    )
+    cores = available_cores()
+    chosen = worker_plan(workers, len(plan.to_run), cores, threads)
+    workers_text = (
+        "; " + _workers_text(workers, *chosen, cores, len(plan.to_run), threads is not None)
+        if plan.to_run
+        else ""
+    )
     console.print(
         f"[bold]{escape(plan.suite.suite.name)}[/] ({plan.suite.profile or 'no profile'}): "
-        f"{len(plan.cells)} cells, {len(plan.skipped)} already done, {len(plan.to_run)} to run "
-        f"→ {plan.out}",
+        f"{len(plan.cells)} cells{escape(selected)}, {len(plan.skipped)} already done, "
+        f"{len(plan.to_run)} to run → {escape(str(plan.out))}{workers_text}",
         highlight=False,
+        soft_wrap=True,
     )
-    outcomes = []
-    if plan.to_run:
+    if plan.to_run and oversubscribed(chosen, cores, len(plan.to_run)):
+        busy = min(chosen.workers, len(plan.to_run))
+        plural = "s" if busy != 1 else ""
+        typer.echo(
+            f"warning: {busy} worker{plural} × {chosen.threads} threads = {busy * chosen.threads} threads "
+            f"on {cores} cores: processes will compete for cores (see docs/scaling.md)",
+            err=True,
+        )
+
+    def go(on_progress: Callable[[RunProgress], None]) -> list[CellOutcome]:
+        return execute(
+            plan,
+            workers=chosen.workers,
+            threads=chosen.threads,
+            executor=executor,
+            plugins=plugins,
+            on_progress=on_progress,
+            keep_models=keep_models,
+        )
+
+    outcomes: list[CellOutcome] = []
+    if plan.to_run and not quiet and not console.is_interactive:  # logs: plain lines, no live display
+        outcomes = go(ProgressLines(_print_line))
+    elif plan.to_run:
         with Progress(
             TextColumn("{task.description}"),
             BarColumn(),
@@ -79,7 +253,7 @@ def run(
                     eta=_format_eta(p.eta),
                 )
 
-            outcomes = execute(plan, workers=workers, executor=executor, plugins=plugins, on_progress=show)
+            outcomes = go(show)
     failed = [o for o in outcomes if o.status != "done"]
     for outcome in failed:
         console.print(Text.assemble((f"cell {outcome.cell_id} failed: ", "red"), str(outcome.error)))
