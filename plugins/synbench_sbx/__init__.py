@@ -1,0 +1,22 @@
+"""synbench_sbx: SAC and TD3 from SBX, Stable-Baselines3 in JAX (first-party synbench plugin).
+
+Registers ``sbx-sac`` (:class:`SACAlgorithm`) and ``sbx-td3`` (:class:`TD3Algorithm`), with the same
+hyperparameters, checkpoint schedule and evaluation contract as ``sac`` and ``td3``. Importing this
+package imports neither JAX nor SBX (``train`` does), so ``synbench plugins`` and ``synbench algorithms``
+list both without the ``jax`` extra installed; training without it raises
+:class:`synbench.DependencyNotInstalled` naming ``pip install "synbench[jax]"``.
+"""
+
+from __future__ import annotations
+
+from synbench import Register, hookimpl
+from synbench_sbx.algorithms import SACAlgorithm, TD3Algorithm
+
+__all__ = ["SACAlgorithm", "TD3Algorithm", "register_algorithms"]
+
+
+@hookimpl
+def register_algorithms(register: Register) -> None:
+    """Register ``sbx-sac`` and ``sbx-td3``."""
+    register(SACAlgorithm())
+    register(TD3Algorithm())
