@@ -60,14 +60,27 @@ class StepTimer:
         synbench_rsl_rl.vec_env.GymnasiumVecEnv.step = self.original
 
 
-def run(algorithm: Any, checkpoints: tuple[int, ...], hyperparameters: dict, threads: int) -> list[float]:
-    """Train the halfcheetah agent; return ``time.perf_counter()`` at each checkpoint."""
-    agent = load_plugins().agents.get("halfcheetah")
-    params = agent.resolve({})
+def run(
+    algorithm: Any,
+    checkpoints: tuple[int, ...],
+    hyperparameters: dict,
+    threads: int,
+    agent_name: str = "halfcheetah",
+    agent_params: dict | None = None,
+    after: Callable[[int, Policy], None] | None = None,
+) -> list[float]:
+    """Train an agent (default halfcheetah); return ``time.perf_counter()`` at each checkpoint.
+
+    ``after(step, policy)``, if given, is called at each checkpoint after its time was taken.
+    """
+    agent = load_plugins().agents.get(agent_name)
+    params = agent.resolve(agent_params or {})
     stamps: list[float] = []
 
     def on_checkpoint(step: int, policy: Policy) -> None:
         stamps.append(time.perf_counter())
+        if after is not None:
+            after(step, policy)
 
     with tempfile.TemporaryDirectory() as workdir:
         context = TrainContext(

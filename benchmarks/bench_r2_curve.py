@@ -29,6 +29,7 @@ import argparse
 import time
 import warnings
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from sklearn.decomposition import PCA, TruncatedSVD
@@ -97,37 +98,55 @@ def best_time(function: Callable[[], np.ndarray], repeats: int) -> tuple[float, 
     return best, result
 
 
+def compare(repeats_synbench: int = 20, repeats_sklearn: int = 3) -> list[dict[str, Any]]:
+    """Both variants: best-of-N seconds of synbench's curves and of the sklearn refits, on the 30 matrices.
+
+    One dict per variant: ``variant``, ``baseline``, ``synbench_s``, ``sklearn_s``, ``max_abs_diff``.
+    """
+    matrices = make_matrices()
+    rows = []
+    for variant, baseline_name, baseline in (
+        ("reference", "TruncatedSVD(randomized, n_iter=5) per k", sklearn_reference_curve),
+        ("vaf", "PCA per k", sklearn_vaf_curve),
+    ):
+        ours_s, ours = best_time(lambda v=variant: synbench_curves(matrices, v), repeats_synbench)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            theirs_s, theirs = best_time(
+                lambda f=baseline: np.array([f(X) for X in matrices]), repeats_sklearn
+            )
+        rows.append(
+            {
+                "variant": variant,
+                "baseline": baseline_name,
+                "synbench_s": ours_s,
+                "sklearn_s": theirs_s,
+                "max_abs_diff": float(np.abs(ours - theirs).max()),
+            }
+        )
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats-synbench", type=int, default=20, help="timed runs of synbench")
     parser.add_argument("--repeats-sklearn", type=int, default=3, help="timed runs of the sklearn refits")
     args = parser.parse_args()
 
-    matrices = make_matrices()
     print(
-        f"{CHECKPOINTS} checkpoints × spatiotemporal matrix {matrices[0].shape} "
+        f"{CHECKPOINTS} checkpoints × spatiotemporal matrix ({ROLLOUTS}, {STEPS * JOINTS}) "
         f"({ROLLOUTS} rollouts × {STEPS} steps × {JOINTS} joints), k = 1..{K}"
     )
-    rows = []
-    for variant, baseline_name, baseline in (
-        ("reference", "TruncatedSVD(randomized, n_iter=5) per k", sklearn_reference_curve),
-        ("vaf", "PCA per k", sklearn_vaf_curve),
-    ):
-        ours_s, ours = best_time(lambda v=variant: synbench_curves(matrices, v), args.repeats_synbench)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            theirs_s, theirs = best_time(
-                lambda f=baseline: np.array([f(X) for X in matrices]), args.repeats_sklearn
-            )
-        rows.append((variant, baseline_name, ours_s, theirs_s, float(np.abs(ours - theirs).max())))
-
-    for variant, baseline_name, ours_s, theirs_s, diff in rows:
+    rows = compare(args.repeats_synbench, args.repeats_sklearn)
+    for row in rows:
+        ours_s, theirs_s = row["synbench_s"], row["sklearn_s"]
         print(
-            f"{variant:<9}  synbench r2_curve {ours_s * 1e3:8.2f} ms   {baseline_name:<40} "
-            f"{theirs_s * 1e3:9.1f} ms   ratio {theirs_s / ours_s:7.1f}x   max |ΔR²| {diff:.2e}"
+            f"{row['variant']:<9}  synbench r2_curve {ours_s * 1e3:8.2f} ms   {row['baseline']:<40} "
+            f"{theirs_s * 1e3:9.1f} ms   ratio {theirs_s / ours_s:7.1f}x   "
+            f"max |ΔR²| {row['max_abs_diff']:.2e}"
         )
-    ours_total = sum(r[2] for r in rows)
-    theirs_total = sum(r[3] for r in rows)
+    ours_total = sum(r["synbench_s"] for r in rows)
+    theirs_total = sum(r["sklearn_s"] for r in rows)
     print(
         f"both       synbench {ours_total * 1e3:.2f} ms, sklearn refits {theirs_total * 1e3:.1f} ms, "
         f"ratio {theirs_total / ours_total:.1f}x (best of {args.repeats_synbench} / {args.repeats_sklearn})"

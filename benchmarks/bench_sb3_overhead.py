@@ -18,7 +18,9 @@ import argparse
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import torch
@@ -85,6 +87,50 @@ def run_bare(steps: int, learning_starts: int, seed: int, threads: int) -> tuple
     return elapsed, dict(model.policy.state_dict())
 
 
+def compare(
+    steps: int = 3000,
+    learning_starts: int = 1000,
+    repeats: int = 2,
+    threads: int = 1,
+    seed: int = 0,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Warm up, then ``repeats`` ABBA-ordered runs of each side; steps/s, ratios and weight identity.
+
+    Returns ``{"rates": {clock: {side: [steps/s, ...]}}, "ratio": {clock: {"best": x, "mean": y}},
+    "identical": bool}`` with ``clock`` in ``wall``/``cpu`` and ``side`` in ``synbench``/``bare``.
+    """
+    runners = {"synbench": run_synbench, "bare": run_bare}
+    for runner in runners.values():  # warm-up: imports, MuJoCo and torch first-call costs
+        runner(200, 100, seed, threads)
+
+    rates: dict[str, dict[str, list[float]]] = {clock: {n: [] for n in runners} for clock in ("wall", "cpu")}
+    weights: dict[str, dict] = {}
+    order = [
+        name
+        for r in range(repeats)
+        for name in (("synbench", "bare") if r % 2 == 0 else ("bare", "synbench"))
+    ]
+    for name in order:
+        (wall, cpu), weights[name] = runners[name](steps, learning_starts, seed, threads)
+        rates["wall"][name].append(steps / wall)
+        rates["cpu"][name].append(steps / cpu)
+        log(f"{name:9s} {steps} steps in {wall:6.2f} s wall ({steps / wall:6.1f} steps/s), "
+            f"{cpu:6.2f} s CPU ({steps / cpu:6.1f} steps/s)")  # fmt: skip
+
+    identical = weights["synbench"].keys() == weights["bare"].keys() and all(
+        torch.equal(weights["synbench"][k], weights["bare"][k]) for k in weights["bare"]
+    )
+    ratio = {
+        kind: {
+            "best": max(by_name["synbench"]) / max(by_name["bare"]),
+            "mean": statistics.mean(by_name["synbench"]) / statistics.mean(by_name["bare"]),
+        }
+        for kind, by_name in rates.items()
+    }
+    return {"rates": rates, "ratio": ratio, "identical": identical}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000, help="env steps per run (default 3000)")
@@ -94,37 +140,19 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
-    runners = {"synbench": run_synbench, "bare": run_bare}
-    for runner in runners.values():  # warm-up: imports, MuJoCo and torch first-call costs
-        runner(200, 100, args.seed, args.threads)
-
-    rates: dict[str, dict[str, list[float]]] = {clock: {n: [] for n in runners} for clock in ("wall", "cpu")}
-    weights: dict[str, dict] = {}
-    order = [
-        name
-        for r in range(args.repeats)
-        for name in (("synbench", "bare") if r % 2 == 0 else ("bare", "synbench"))
-    ]
-    for name in order:
-        (wall, cpu), weights[name] = runners[name](args.steps, args.learning_starts, args.seed, args.threads)
-        rates["wall"][name].append(args.steps / wall)
-        rates["cpu"][name].append(args.steps / cpu)
-        print(f"{name:9s} {args.steps} steps in {wall:6.2f} s wall ({args.steps / wall:6.1f} steps/s), "
-              f"{cpu:6.2f} s CPU ({args.steps / cpu:6.1f} steps/s)", flush=True)  # fmt: skip
-
-    identical = weights["synbench"].keys() == weights["bare"].keys() and all(
-        torch.equal(weights["synbench"][k], weights["bare"][k]) for k in weights["bare"]
-    )
+    result = compare(
+        args.steps, args.learning_starts, args.repeats, args.threads, args.seed,
+        log=lambda line: print(line, flush=True),
+    )  # fmt: skip
     print(
         f"\n{ENV_ID}, SAC, {args.steps} steps ({args.learning_starts} random), {args.threads} torch thread(s)"
     )
-    for kind, by_name in rates.items():
+    for kind, by_name in result["rates"].items():
         for name, values in by_name.items():
             print(f"{kind:4s} {name:9s} best {max(values):6.1f} steps/s, mean {statistics.mean(values):6.1f}")
-        best = max(by_name["synbench"]) / max(by_name["bare"])
-        mean = statistics.mean(by_name["synbench"]) / statistics.mean(by_name["bare"])
+        best, mean = result["ratio"][kind]["best"], result["ratio"][kind]["mean"]
         print(f"{kind:4s} ratio synbench/bare: best {best:.3f}, mean {mean:.3f} (expect >= 0.97)")
-    print(f"final weights bit-identical: {identical}")
+    print(f"final weights bit-identical: {result['identical']}")
 
 
 if __name__ == "__main__":

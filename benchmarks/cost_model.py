@@ -1,0 +1,127 @@
+"""Core-hours of every standard suite per profile, from its budgets and bench_throughput.py's measurements.
+
+For each cell of ``suites/*.toml`` with each profile (``synbench.suite.load_suite`` +
+``synbench.cells.expand_cells``, every algorithm of the suite):
+
+    training   = total env steps / the measured steps/s of (algorithm, agent)
+    evaluation = checkpoints × rollouts × rollout steps × the agent's measured seconds per rollout step
+
+summed over cells, in core-hours: a cell runs on one core (one thread, ``--workers auto``). The SBX column
+swaps ``sac`` → ``sbx-sac`` and ``td3`` → ``sbx-td3`` (other algorithms unchanged). Approximations: each
+agent's rate is measured at its default parameters (a suite's dof/limb/mass variants differ somewhat), the
+off-policy random warm-up (``learning_starts``) is counted at the training rate (a slight overestimate),
+and a cell's start-up (a spawned worker's imports, a few seconds) is left out; that start-up dominates the
+smoke profiles, so their figures are a floor.
+
+    .venv/bin/python benchmarks/cost_model.py [--throughput benchmarks/throughput.json] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from synbench.cells import expand_cells
+from synbench.plugins import create_plugin_manager
+from synbench.suite import load_suite
+
+ROOT = Path(__file__).resolve().parent.parent
+PROFILES = ("paper", "quick", "smoke")
+SBX = {"sac": "sbx-sac", "td3": "sbx-td3"}
+
+
+def rate(throughput: dict[str, Any], algorithm: str, agent: str) -> float | None:
+    row = throughput.get(algorithm, {}).get(agent, {})
+    return row.get("steps_per_s")
+
+
+def eval_cost(throughput: dict[str, Any], agent: str) -> float:
+    """Seconds per rollout step of a checkpoint evaluation of ``agent`` (measured with the SAC policy)."""
+    return throughput["sac"][agent]["evaluation"]["eval_s_per_rollout_step"]
+
+
+def suite_cost(cells: list[Any], throughput: dict[str, Any], swap: dict[str, str]) -> dict[str, Any] | None:
+    """Training and evaluation seconds of ``cells``; ``None`` when an algorithm has no measured rate."""
+    train = evaluation = 0.0
+    for cell in cells:
+        algorithm = swap.get(cell.algorithm, cell.algorithm)
+        if cell.schedule.total_steps:
+            sps = rate(throughput, algorithm, cell.agent)
+            if sps is None:
+                return None
+            train += cell.schedule.total_steps / sps
+        checkpoints = len(cell.schedule.checkpoints)
+        rollout_steps = checkpoints * cell.settings.rollouts * cell.settings.steps
+        evaluation += rollout_steps * eval_cost(throughput, cell.agent)
+    return {"train_s": train, "eval_s": evaluation, "core_hours": (train + evaluation) / 3600}
+
+
+def table(throughput: dict[str, Any]) -> list[dict[str, Any]]:
+    plugins = create_plugin_manager()
+    rows = []
+    for path in sorted((ROOT / "suites").glob("*.toml")):
+        for profile in PROFILES:
+            suite = load_suite(path, profile)
+            cells = expand_cells(suite, plugins)
+            sb3 = suite_cost(cells, throughput, {})
+            applies = any(c.algorithm in SBX for c in cells)
+            sbx = suite_cost(cells, throughput, SBX) if applies else None
+            rows.append(
+                {
+                    "suite": path.stem,
+                    "profile": profile,
+                    "cells": len(cells),
+                    "algorithms": sorted({c.algorithm for c in cells}),
+                    "env_steps": sum(c.schedule.total_steps for c in cells),
+                    "checkpoints": sum(len(c.schedule.checkpoints) for c in cells),
+                    "sb3": sb3,
+                    "sbx": sbx,
+                }
+            )
+    return rows
+
+
+def hours(value: float) -> str:
+    return f"{value:,.1f}" if value >= 1 else f"{value:.3f}"
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| suite | profile | cells | env steps | checkpoints | core-hours (SB3) | of which evaluation | "
+        "core-hours (SBX) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        sb3, sbx = r["sb3"], r["sbx"]
+        sbx_text = "n/a" if r["sbx"] is None else hours(sbx["core_hours"])
+        lines.append(
+            f"| {r['suite']} | {r['profile']} | {r['cells']} | {r['env_steps']:,} | {r['checkpoints']:,} | "
+            f"{hours(sb3['core_hours'])} | {hours(sb3['eval_s'] / 3600)} | {sbx_text} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--throughput", type=Path, default=ROOT / "benchmarks" / "throughput.json")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a Markdown table")
+    args = parser.parse_args()
+    measured = json.loads(args.throughput.read_text())
+    rows = table(measured["throughput"])
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(markdown(rows))
+        machine = measured["machine"]
+        print(
+            f"\nfrom {args.throughput.name}: {machine['cores']} cores, load average "
+            f"{machine['loadavg_before']} before / {machine['loadavg_after']} after",
+            file=sys.stderr,
+        )
+
+
+if __name__ == "__main__":
+    main()
