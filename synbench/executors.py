@@ -60,15 +60,6 @@ def die_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True, name="synbench-parent-watch").start()
 
 
-def threads_per_worker(workers: int, cores: int | None = None) -> int:
-    """CPU threads each of ``workers`` processes may use so that workers × threads <= cores (>= 1).
-
-    The policy before :func:`worker_plan` (``cores // workers``); runs no longer use it.
-    """
-    cores = cores or os.cpu_count() or 1
-    return max(1, cores // max(1, workers))
-
-
 AUTO = "auto"
 """``--workers auto`` / ``execute(workers="auto")``: as many workers as cores and cells allow."""
 

@@ -8,7 +8,6 @@ import pytest
 from conftest import REPO, run_cli
 
 from synbench.errors import StoreError
-from synbench.executors import threads_per_worker
 from synbench.store import SCHEMA_VERSION, CheckpointRecord, Store
 
 REPO_SUITE = REPO / "tests" / "suites" / "sac_tiny.toml"
@@ -72,14 +71,6 @@ def test_a_failed_transaction_leaves_nothing_behind(tmp_path):
         db.execute("INSERT INTO checkpoint_metrics VALUES ('c1', 1, 'sa', 1.0)")
         db.execute("INSERT INTO checkpoint_metrics VALUES ('c1', 1, 'sa', 2.0)")  # duplicate primary key
     assert store.connection.execute("SELECT COUNT(*) FROM checkpoint_metrics").fetchone()[0] == 0
-
-
-def test_workers_times_threads_never_exceed_the_cores():
-    for cores in (1, 2, 16):
-        for workers in (1, 2, 3, 8, 32):
-            threads = threads_per_worker(workers, cores)
-            assert threads >= 1 and (workers * threads <= cores or threads == 1)
-    assert threads_per_worker(2, 2) == 1 and threads_per_worker(1, 16) == 16
 
 
 def test_a_second_run_into_the_same_directory_is_refused_while_the_first_holds_it(tmp_path):
