@@ -15,6 +15,7 @@ from synbench.api import AgentInfo, Direction, EvaluationSettings
 from synbench.metric_table import RunLevel
 from synbench.metrics import energy
 from synbench.rollout import RolloutBatch
+from synbench.synergy_analysis import checkpoint_analysis
 
 PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
     "distance": "higher",
@@ -58,6 +59,34 @@ class Performance:
     def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
         """Mean over rollouts of the per-rollout performance."""
         return float(performance_per_rollout(batch, agent).mean())
+
+
+@dataclass(frozen=True)
+class WindowError:
+    """The RMS error of error-based tasks over the synergy window only: the tracking once settled.
+
+    ``performance`` is the RMS over the whole rollout, as the thesis defines it (§2.3.1.3), so for the
+    arms it includes the reset transient: the arm starts hanging, its fingertip about 0.67 m from the
+    Arm3D target, and a controller that tracks within 1 cm once there still scores 4 cm over 1000 steps.
+    This metric restricts the same error to the checkpoint's synergy window (arms: steps [300, 700)),
+    which separates how well a policy tracks from how fast it gets there.
+    """
+
+    name: str = "window_error"
+    direction: Direction = "lower"
+    unit: str = "m"
+    description: str = "RMS error over the synergy window only (arms: steps [300, 700), after the reset transient)"
+    label: str = "window RMS error"
+    run_level: tuple[RunLevel, ...] = (
+        RunLevel("window_error", tasks=("tracking_rms", "height_rms"), column="extra"),
+    )
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """Mean over rollouts of the RMS of ‖task_error‖ over the window; ``None`` for running tasks."""
+        if agent.performance == "distance" or batch.task_error is None:
+            return None
+        start, length = checkpoint_analysis(batch, agent, settings).window
+        return float(energy.rms_error(batch.task_error[:, start : start + length]).mean())
 
 
 @dataclass(frozen=True)
@@ -245,6 +274,7 @@ class GaitPhase:
 
 STANDARD_METRICS = (
     Performance(),
+    WindowError(),
     Return(),
     Energy(),
     EnergyRef(),

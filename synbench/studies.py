@@ -122,7 +122,8 @@ def _sweeps(cells: Sequence[Mapping[str, Any]], definitions: Mapping[str, Mappin
     return studies
 
 
-_TABLE_2_1 = ("performance", "energy", "ee_index")
+_TABLE_2_1 = ("performance", "window_error", "energy", "ee_index")
+_NEWER = ("window_error",)  # absent from the metric tables of stores written before it existed
 
 
 def _controller_vs_training(
@@ -137,6 +138,7 @@ def _controller_vs_training(
         trained = [a for a in dict.fromkeys(c["algorithm"] for c in members) if a not in controllers]
         if not controllers or not trained:
             continue
+        shown = [m for m in _TABLE_2_1 if m not in _NEWER or m in definitions]
         rows = []
         for algorithm in [*sorted(controllers), *trained]:
             chosen = [c for c in members if c["algorithm"] == algorithm]
@@ -146,7 +148,7 @@ def _controller_vs_training(
                     {
                         "algorithm": algorithm,
                         "step": step,
-                        **{m: _summary([values.get(m) for values in at]) for m in _TABLE_2_1},
+                        **{m: _summary([values.get(m) for values in at]) for m in shown},
                     }
                 )
         studies.append(
@@ -157,7 +159,7 @@ def _controller_vs_training(
                 "columns": [
                     {"key": "algorithm", "label": "algorithm", "unit": "", "summary": False},
                     {"key": "step", "label": "env steps", "unit": "", "summary": False},
-                    *(_column(m, definitions, "tracking_rms") for m in _TABLE_2_1),
+                    *(_column(m, definitions, "tracking_rms") for m in shown),
                 ],
                 "rows": rows,
             }
