@@ -29,6 +29,7 @@ from scipy import stats as scipy_stats
 
 from synbench.metrics.stats import compare
 
+FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
 RUN_METRICS = ("fsa", "dsa", "sea", "performance", "window_error", "energy", "ee_index", "performance_energy")
 
 
@@ -130,12 +131,13 @@ def controller_claims(report: Mapping[str, Any], controller: str) -> dict[str, A
         members = [c for c in cells if c["agent_label"] == label]
         fixed = [c for c in members if c["algorithm"] == controller]
         trained = sorted({c["algorithm"] for c in members} - {controller})
-        entry: dict[str, Any] = {controller: _run_values(fixed)} | flag_counts(members)
+        entry: dict[str, Any] = {controller: _run_values(fixed) | _final(fixed, FINAL_ONLY)}
+        entry |= flag_counts(members)
         for algorithm in trained:
             chosen = [c for c in members if c["algorithm"] == algorithm]
-            entry[algorithm] = _run_values(chosen)
+            entry[algorithm] = _run_values(chosen) | _final(chosen, FINAL_ONLY)
             entry[algorithm]["per_checkpoint"] = _per_checkpoint(
-                chosen, ("performance", "window_error", "energy", "ee_index")
+                chosen, ("performance", "window_error", "energy", "energy_ref", "ee_index")
             )
             entry[f"{algorithm}_vs_{controller}"] = {
                 m: welch([c["run_metrics"].get(m) for c in chosen], [c["run_metrics"].get(m) for c in fixed])
@@ -173,6 +175,12 @@ def _run_values(cells: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "seeds": [c["seed"] for c in cells],
         **{m: describe(c["run_metrics"].get(m) for c in cells) for m in RUN_METRICS if _present(cells, m)},
     }
+
+
+def _final(cells: Sequence[Mapping[str, Any]], metrics: Sequence[str]) -> dict[str, Any]:
+    """Checkpoint metrics without a run-level value, at each cell's final checkpoint."""
+    last = [c["checkpoints"][-1]["metrics"] for c in cells if c["checkpoints"]]
+    return {m: describe(values.get(m) for values in last) for m in metrics}
 
 
 def _present(cells: Sequence[Mapping[str, Any]], metric: str) -> bool:
