@@ -110,3 +110,29 @@ def test_two_algorithms_are_compared_on_every_run_level_metric_they_have(claims)
     assert comparison["fsa"]["hedges_g"] > 0  # sac above td3
     assert comparison["sea"] is None
     json.dumps(out)  # the command prints it as JSON
+
+
+def _studies():
+    return sorted(p.parent for p in (REPO / "reports").glob("*/claims.json"))
+
+
+def test_every_study_linked_from_the_claims_table_is_complete():
+    """reports/README.md links each study; each holds its reports, suite, claims and README."""
+    table = (REPO / "reports" / "README.md").read_text(encoding="utf-8")
+    studies = _studies()
+    assert studies, "no study under reports/"
+    for study in studies:
+        assert f"]({study.name}/)" in table, f"reports/README.md does not link {study.name}/"
+        for name in ("README.md", "report.html", "report.md", "suite.toml", "claims.json"):
+            assert (study / name).is_file(), f"reports/{study.name}/{name} is missing"
+
+
+@pytest.mark.parametrize("study", _studies(), ids=lambda p: p.name)
+def test_a_studys_suite_file_still_validates_and_its_command_names_it(study):
+    from synbench.suite import load_suite
+
+    readme = (study / "README.md").read_text(encoding="utf-8")
+    profile = "quick"
+    assert f"--profile {profile}" in readme
+    suite = load_suite(study / "suite.toml", profile)
+    assert suite.suite.name == json.loads((study / "claims.json").read_text())["store_suite"]["suite"]["name"]
