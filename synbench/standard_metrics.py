@@ -75,7 +75,7 @@ class WindowError:
     name: str = "window_error"
     direction: Direction = "lower"
     unit: str = "m"
-    description: str = "RMS error over the synergy window only (arms: steps [300, 700), after the reset transient)"
+    description: str = "RMS error in the synergy window (arms: steps [300, 700), after the reset transient)"
     label: str = "window RMS error"
     run_level: tuple[RunLevel, ...] = (
         RunLevel("window_error", tasks=("tracking_rms", "height_rms"), column="extra"),
