@@ -1,7 +1,9 @@
 """Slices of a suite: ``--only KEY=V1,V2`` selectors over its cells.
 
 A selector names a key and the values it accepts. The key is ``agent`` (agent name), ``label`` (the
-configuration's table label), ``algo`` (algorithm name), ``seed``, or an agent parameter, matched against
+configuration's table label), ``algo`` (algorithm name), ``seed``, ``sweep`` (the parameter a suite's
+``sweep`` varies: ``sweep=torque_scale`` keeps that sweep's configurations and no other entry with the
+same parameters), or an agent parameter, matched against
 each configuration's *resolved* parameters (defaults included). Values are read as TOML scalars, so
 ``dof=2`` matches the integer 2, ``mass_scale=2.0`` the float and ``task=squat`` the string; a number
 matches a number of equal value (``mass_scale=2`` matches 2.0) but never a boolean. Several selectors
@@ -24,7 +26,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-CELL_KEYS = ("agent", "label", "algo", "seed")
+CELL_KEYS = ("agent", "label", "algo", "seed", "sweep")
 """Selector keys that name a cell field; any other key is an agent parameter."""
 
 
@@ -46,6 +48,8 @@ class Selector:
             return any(field in (raw, str(value)) for raw, value in pairs)
         if self.key == "seed":
             return any(_same(value, cell.seed) for value in self.values)
+        if self.key == "sweep":
+            return cell.sweep is not None and cell.sweep[0] in self.raw_values
         if self.key not in cell.agent_params:
             return False
         return any(_same(value, cell.agent_params[self.key]) for value in self.values)
@@ -116,6 +120,8 @@ def _present(cells: Sequence[Cell], key: str) -> list[Any]:
         return [c.algorithm for c in cells]
     if key == "seed":
         return [c.seed for c in cells]
+    if key == "sweep":
+        return [c.sweep[0] for c in cells if c.sweep is not None]
     return [c.agent_params[key] for c in cells if key in c.agent_params]
 
 

@@ -141,6 +141,19 @@ def test_selectors_and_together_values_or_and_ids_are_the_full_suites(plugins):
     assert select_cells(cells, None) == cells
 
 
+def test_a_sweep_selector_keeps_one_sweeps_cells_and_not_the_same_configuration_elsewhere(plugins):
+    """redundancy.toml has the 7-DOF Arm3D at full torque and reach 1 in three sweeps: one cell each."""
+    cells = expand_cells(load_suite(REPO / "suites" / "redundancy.toml", "quick"), plugins)
+    same = ["agent=arm3d", "dof=7", "torque_scale=1.0", "reach=1.0", "algo=sac", "seed=0"]
+    assert sorted(c.sweep[0] for c in select_cells(cells, same)) == ["dof", "reach", "torque_scale"]
+    torque = select_cells(cells, ["sweep=torque_scale", "algo=sac"])
+    assert {c.sweep[0] for c in torque} == {"torque_scale"}
+    assert sorted({c.agent_params["torque_scale"] for c in torque}) == [0.25, 0.5, 1.0]
+    assert len(torque) == 3 * 3  # three torques × the quick profile's 3 seeds
+    with pytest.raises(SynbenchError, match="sweep takes 'dof', 'limbs', 'reach', 'torque_scale'"):
+        select_cells(cells, ["sweep=mass"])
+
+
 @pytest.mark.parametrize(
     "only, words",
     [

@@ -134,8 +134,8 @@ def run(
         "--only",
         metavar="KEY=V1,V2",
         help=(
-            "Run a slice: cells whose KEY (agent, label, algo, seed or an agent parameter) is one of the "
-            "values, e.g. --only dof=2,8 (repeatable; options AND, values OR)."
+            "Run a slice: cells whose KEY (agent, label, algo, seed, sweep or an agent parameter) is one of "
+            "the values, e.g. --only dof=2,8 (repeatable; options AND, values OR)."
         ),
     ),
     profile: str = typer.Option(None, "--profile", help="Profile: paper, quick or smoke."),
