@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from scipy import stats as scipy_stats
 
-from synbench.metrics.stats import compare
+from synbench.metrics.stats import compare, summary
 
 FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
 RUN_METRICS = ("fsa", "dsa", "sea", "performance", "window_error", "energy", "ee_index", "performance_energy")
@@ -52,15 +52,19 @@ def finished(report: Mapping[str, Any]) -> list[Mapping[str, Any]]:
 
 
 def describe(values: Iterable[float | None]) -> dict[str, Any]:
-    """Mean, sd (ddof 1) and n of the finite values; ``None`` entries (metric undefined) are counted apart."""
+    """Mean, sd (ddof 1) and n of the finite values; ``None`` entries (undefined) are counted apart.
+
+    The mean and sd are :func:`synbench.metrics.stats.summary`'s, as in every report.
+    """
     given = list(values)
-    finite = np.array([v for v in given if v is not None and np.isfinite(v)], dtype=float)
-    out: dict[str, Any] = {"n": int(finite.size)}
-    if finite.size:
-        out["mean"] = float(finite.mean())
-        out["sd"] = float(finite.std(ddof=1)) if finite.size > 1 else None
-    if len(given) > finite.size:
-        out["undefined"] = len(given) - int(finite.size)
+    finite = [v for v in given if v is not None and np.isfinite(v)]
+    out: dict[str, Any] = {"n": len(finite)}
+    if finite:
+        seeds = summary(finite)
+        out["mean"] = seeds.mean
+        out["sd"] = seeds.sd if seeds.n > 1 else None
+    if len(given) > len(finite):
+        out["undefined"] = len(given) - len(finite)
     return out
 
 

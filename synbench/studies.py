@@ -123,7 +123,6 @@ def _sweeps(cells: Sequence[Mapping[str, Any]], definitions: Mapping[str, Mappin
 
 
 _TABLE_2_1 = ("performance", "window_error", "energy", "ee_index")
-_NEWER = ("window_error",)  # absent from the metric tables of stores written before it existed
 
 
 def _controller_vs_training(
@@ -138,7 +137,7 @@ def _controller_vs_training(
         trained = [a for a in dict.fromkeys(c["algorithm"] for c in members) if a not in controllers]
         if not controllers or not trained:
             continue
-        shown = [m for m in _TABLE_2_1 if m not in _NEWER or m in definitions]
+        shown = [m for m in _TABLE_2_1 if m in definitions]  # a store's table lacks metrics added since
         rows = []
         for algorithm in [*sorted(controllers), *trained]:
             chosen = [c for c in members if c["algorithm"] == algorithm]
