@@ -42,8 +42,9 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
 
     A checkpoint is flagged when rollout 0 of a running task covers less than ``static_distance``
     metres, or when the windowed source signal barely moves (mean over joints and rollouts of the
-    temporal standard deviation below ``static_signal_std``): a flat signal is trivially easy to
-    reconstruct and scores a misleadingly high synergy level (thesis §5.3). It is also flagged as
+    temporal standard deviation below ``static_signal_std``; under motor noise, of the commanded action:
+    :func:`still_signal`): a flat signal is trivially easy to reconstruct and scores a misleadingly high
+    synergy level (thesis §5.3). It is also flagged as
     degenerate when its rollouts are (nearly) identical (:func:`synergy.rollout_spread` below
     ``degenerate_spread``): then R²₁ = 1 and SA = K − 1 whatever the joints do.
     """
@@ -70,9 +71,11 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
         travelled = float(np.sum(batch.forward_velocity[0]) * batch.dt)
         if abs(travelled) < settings.static_distance:
             reasons.append(f"rollout 0 travelled {travelled:.3g} m < {settings.static_distance:g} m")
+    flat_signal, which = still_signal(batch, signal)
+    still = float(flat_signal[:, start : start + length].std(axis=1).mean())
+    if still < settings.static_signal_std:
+        reasons.append(f"signal std {still:.3g} < {settings.static_signal_std:g}{which}")
     spread = float(signal[:, start : start + length].std(axis=1).mean())
-    if spread < settings.static_signal_std:
-        reasons.append(f"signal std {spread:.3g} < {settings.static_signal_std:g}")
     if spread >= settings.static_signal_std:  # a flat signal is flagged already
         between = synergy.rollout_spread(signal, start, length, settings.align)
         analysis.metrics["rollout_spread"] = between
@@ -104,6 +107,18 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     analysis.metrics["window_length"] = float(length)
     analysis.metrics["flagged"] = float(analysis.flag_reason is not None)
     return analysis
+
+
+def still_signal(batch: RolloutBatch, signal: np.ndarray) -> tuple[np.ndarray, str]:
+    """The signal that flag rule 2 (a flat signal) reads, and what the flag reason adds to say which.
+
+    The source ``signal`` (R, T, J), except under motor noise (``batch.applied_action`` recorded): then the
+    policy's commanded ``action`` (R, T, A), since the added noise alone (std 0.02 of the action half-range
+    already exceeds the default threshold 0.01) would lift a policy that holds still above the threshold.
+    """
+    if batch.applied_action is None:
+        return signal, ""
+    return batch.action, " (the commanded action, without the motor noise)"
 
 
 DEGENERATE = "degenerate"

@@ -142,6 +142,25 @@ def test_near_static_checkpoints_are_flagged():
     assert "signal std" in flat.flag_reason
 
 
+def test_a_still_policy_is_flagged_flat_under_motor_noise_by_its_commanded_action():
+    from dataclasses import replace
+
+    from synbench.testing import FakeAgent
+
+    info = FakeAgent().info({"joints": 3})
+    rng = np.random.default_rng(0)
+    noise = 0.02 * rng.normal(size=(4, 200, 3))  # motor noise std 0.02: above the 0.01 threshold alone
+    still = np.full((4, 200, 3), 0.3)
+    batch = replace(make_batch(2.0, still + noise), action=still, applied_action=still + noise)
+    flat = analyse_synergy(batch, info, settings())
+    assert flat.flag_reason.endswith("< 0.01 (the commanded action, without the motor noise)")
+    moving = rng.normal(size=(4, 200, 3))
+    batch = replace(make_batch(2.0, moving + noise), action=moving, applied_action=moving + noise)
+    assert analyse_synergy(batch, info, settings()).flag_reason is None
+    # without motor noise recorded, the rule reads the source signal, as before
+    assert analyse_synergy(make_batch(2.0, still + noise), info, settings()).flag_reason is None
+
+
 def test_flagged_checkpoints_can_be_excluded_from_run_level_metrics():
     checkpoints = [
         SeriesPoint(1, True, {"sa": 7.79, "performance": 0.001, "flagged": 1.0}),
