@@ -188,6 +188,7 @@ def _execute(
                 **provenance.collect(plugins.versions()),
                 "metric_variant": plan.suite.evaluation.variant,
                 "evaluation_variability": variability_setting(plan.suite.evaluation).as_dict(),
+                **_own_variability(plan),
                 **plan.provenance,
             },
             [c.as_dict() for c in plan.cells],
@@ -203,6 +204,21 @@ def _execute(
         return _record(recorder, executor, jobs, workers, on_progress)
     finally:
         writer.close()
+
+
+def _own_variability(plan: RunPlan) -> dict[str, Any]:
+    """The provenance entry of the configurations whose own variability differs from the suite's.
+
+    ``{"evaluation_variability_by_agent": {table label: variability}}`` for the entries that set their own
+    (``[[agents]] evaluation``, a profile's ``agents_evaluation``); ``{}`` if none does.
+    """
+    suite_wide = variability_setting(plan.suite.evaluation).as_dict()
+    own = {
+        c.agent_label: c.settings.variability.as_dict()
+        for c in plan.cells
+        if c.settings.variability.as_dict() != suite_wide
+    }
+    return {"evaluation_variability_by_agent": own} if own else {}
 
 
 def _record(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -350,3 +351,13 @@ def test_a_start_spread_needs_the_capability():
     raw = _suite({"kind": "start_spread", "scale": 2.0}, agent={"name": "fake"})
     with pytest.raises(SuiteError, match="needs the StartSpread capability"):
         expand_cells(parse_suite(raw, "v.toml"), plugins)
+
+
+def test_provenance_names_each_agents_own_variability(tmp_path):
+    from synbench.runner import _own_variability, plan_run
+
+    plan = plan_run(Path("suites/redundancy.toml"), profile="quick", only=["dof=2,6"], out=tmp_path)
+    own = _own_variability(plan)["evaluation_variability_by_agent"]
+    noise = {"kind": "motor_noise", "std": 0.02}
+    assert own == {"arm2d(dof=2)": noise, "arm2d(dof=6)": noise, "arm3d(dof=6)": noise}  # HalfCheetah: none
+    assert _own_variability(plan_run(Path("suites/redundancy.toml"), profile="paper", out=tmp_path)) == {}
