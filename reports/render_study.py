@@ -58,14 +58,18 @@ STUDIES: dict[str, Study] = {
         ("--profile", "quick", "--algo", "sac", "--only", "sweep=reach"),
         ("sweep", "--param", "reach"),
     ),
-    "arm2d-dof": Study(
-        "Arm2D DOF sweep (SAC, thesis Figs. 3.7A, 3.14A)",
+    # arm2d-dof/ and arm3d-pd-sac/ hold the same commands run before the quick profiles chose motor noise
+    # (variability none, each README names its commit); today's quick profiles evaluate the arms with
+    # motor noise std 0.02, so these are the re-runs, kept beside the none ones (thesis claims table)
+    "arm2d-dof-noise": Study(
+        "Arm2D DOF sweep, evaluated with motor noise std 0.02 (SAC, thesis Figs. 3.7A, 3.14A)",
         "suites/redundancy.toml",
         ("--profile", "quick", "--algo", "sac", "--only", "agent=arm2d"),
         ("sweep", "--param", "dof"),
     ),
-    "arm3d-pd-sac": Study(
-        "Arm3D: the Jacobian-transpose PD controller vs SAC (thesis Tables 2.1 and 2.2)",
+    "arm3d-pd-sac-noise": Study(
+        "Arm3D: the Jacobian-transpose PD controller vs SAC, evaluated with motor noise std 0.02 "
+        "(thesis Tables 2.1 and 2.2)",
         "suites/arm_pd.toml",
         ("--profile", "quick"),
         ("controller",),

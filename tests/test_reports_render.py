@@ -79,7 +79,7 @@ def _options(args):
 
 
 @pytest.mark.parametrize(
-    "name", ["arm3d-torque", "arm3d-reach", "arm2d-dof", "arm3d-pd-sac", "hc-sac-td3", "gait"]
+    "name", ["arm3d-torque", "arm3d-reach", "arm2d-dof-noise", "arm3d-pd-sac-noise", "hc-sac-td3", "gait"]
 )
 def test_every_studys_command_selects_cells_its_claims_can_use(render, name):
     study = render.STUDIES[name]
