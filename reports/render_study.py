@@ -68,10 +68,12 @@ STUDIES: dict[str, Study] = {
         ("sweep", "--param", "dof"),
     ),
     "arm3d-pd-sac-noise": Study(
-        "Arm3D: the Jacobian-transpose PD controller vs SAC, evaluated with motor noise std 0.02 "
-        "(thesis Tables 2.1 and 2.2)",
+        "Arm3D 7-DOF circle: the Jacobian-transpose PD controller vs SAC, evaluated with motor noise std "
+        "0.02 (thesis Table 2.2)",
         "suites/arm_pd.toml",
-        ("--profile", "quick"),
+        # the redundant configuration only, where the UCM index is defined (3 joints, a 3-D target: no null
+        # space); the 3-DOF cells' degeneracy under motor noise is measured in docs/metrics.md §9.1
+        ("--profile", "quick", "--only", "label=Arm3D-7dof-circle"),
         ("controller",),
     ),
     "hc-sac-td3": Study(
