@@ -442,17 +442,22 @@ def _evaluation_suite(
         lists = [r.metrics for r in runs if r.metrics is not None]
         metrics = list(lists[0]) if lists else []
     evaluation = _merged({k: v for k, v in evaluation.items() if v is not None}, settings["evaluation"])
+    # a store cell's own variability (agents_evaluation) stays its own, unless --suite or
+    # --set evaluation.variability chooses one for every cell
+    keep_own = suite_file is None and "variability" not in settings["evaluation"]
     agents, seen = [], {}
     for c in configured:
-        key = json.dumps([c.agent, c.params], sort_keys=True, default=str)
+        own = c.run.variability if keep_own else None
+        key = json.dumps([c.agent, c.params, own], sort_keys=True, default=str)
         if c.label not in seen:
             seen[c.label] = (key, c.run.origin)
-            agents.append({"name": c.agent, "label": c.label, "params": c.params})
+            entry = {"name": c.agent, "label": c.label, "params": c.params}
+            agents.append({**entry, "evaluation": {"variability": own}} if own else entry)
         elif seen[c.label][0] != key:
             raise SynbenchError(
                 f"synbench evaluate: label '{c.label}' would name two agent configurations "
-                f"({seen[c.label][1]} and {c.run.origin} differ in agent or parameters), whose results "
-                "would merge into one row; evaluate them separately or give each its own --label"
+                f"({seen[c.label][1]} and {c.run.origin} differ in agent, parameters or variability), whose "
+                "results would merge into one row; evaluate them separately or give each its own --label"
             )
     steps = max([1] + [s for c in configured for s in _steps_hint(c)])
     raw = {
@@ -481,9 +486,9 @@ def _steps_hint(c: _Configured) -> list[int]:
 # --------------------------------------------------------------------------------------------------
 def _cell(c: _Configured, suite: Suite, plugins: Plugins, options: EvaluateOptions) -> Cell:
     where = f"{c.run.origin} ('{c.label}')"
-    agent, params, info, settings = configure_agent(
-        plugins, suite.evaluation, c.agent, c.params, where, where
-    )
+    entry = next(i for i, a in enumerate(suite.agents) if a.label == c.label)
+    evaluation = suite.evaluation_for(entry)
+    agent, params, info, settings = configure_agent(plugins, evaluation, c.agent, c.params, where, where)
     episode_steps, pairs = check_configuration(plugins, [c.algorithm], agent, info, params, settings, where)
     algorithm = plugins.algorithms.get(c.algorithm)
     if c.controller:
@@ -505,7 +510,7 @@ def _cell(c: _Configured, suite: Suite, plugins: Plugins, options: EvaluateOptio
         "algorithm": c.algorithm,
         "hyper": id_hyperparameters(algorithm, c.hyperparameters),
         "seed": c.seed,
-        "evaluation": id_evaluation_table(suite.evaluation),
+        "evaluation": id_evaluation_table(evaluation),
     }
     assert c.seed is not None
     return Cell(

@@ -59,6 +59,8 @@ class SourceRun:
         hyperparameters: the resolved hyperparameters (a store), else ``None``.
         seed: the cell seed (a store), else ``None``.
         evaluation: the ``[evaluation]`` table the store's run used (a store), else ``None``.
+        variability: the cell's own ``evaluation.variability`` table where it differs from that run's
+            (a profile's ``agents_evaluation``, an entry's ``evaluation``; a store), else ``None``.
         metrics: the store's suite ``metrics`` list (a store), else ``None``.
         final: the file that is the run's final model (rl-zoo3: ``<env id>.zip``), if any.
         details: provenance for the store (original cell id, training seed, rl-zoo3 config, …).
@@ -79,6 +81,7 @@ class SourceRun:
     hyperparameters: dict[str, Any] | None = None
     seed: int | None = None
     evaluation: dict[str, Any] | None = None
+    variability: dict[str, Any] | None = None
     metrics: list[str] | None = None
     final: Path | None = None
     details: dict[str, Any] = field(default_factory=dict)
@@ -367,6 +370,7 @@ def store_runs(root: Path) -> list[SourceRun]:
                     hyperparameters=dict(cell["hyperparameters"]),
                     seed=int(cell["seed"]),
                     evaluation=dict(run["suite"].get("evaluation") or {}),
+                    variability=_own_variability(specs.get(cell["id"], {}), run["suite"]),
                     metrics=list(run["suite"].get("metrics") or []),
                     details={"store": str(root), "cell": cell["id"]},
                 )
@@ -376,6 +380,16 @@ def store_runs(root: Path) -> list[SourceRun]:
     if not runs:
         raise SynbenchError(f"{root}: nothing to evaluate: the store holds no finished cell")
     return runs
+
+
+def _own_variability(spec: Mapping[str, Any], suite: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The cell's ``evaluation.variability`` table (from its spec) if it is not its run's suite-wide one."""
+    stored = (spec.get("settings") or {}).get("variability")
+    if not isinstance(stored, Mapping):
+        return None
+    own = {k: v for k, v in stored.items() if v is not None}
+    suite_wide = (suite.get("evaluation") or {}).get("variability") or {"kind": "none"}
+    return None if own == {k: v for k, v in suite_wide.items() if v is not None} else own
 
 
 def _specs(store: Any, cell_ids: list[str]) -> dict[str, dict[str, Any]]:

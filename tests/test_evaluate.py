@@ -234,6 +234,7 @@ name = "kept"
 name = "gymnasium"
 label = "Hopper"
 params = {{ id = "{ENV}", kwargs = {{ terminate_when_unhealthy = false }} }}
+evaluation = {{ variability = {{ kind = "motor_noise", std = 0.05 }} }}  # the entry's own, not the suite's
 [algorithms.sac]
 hyperparameters = {{ learning_starts = 50, batch_size = 16, buffer_size = 500, net_arch = [16, 16] }}
 [algorithms.ppo.hyperparameters]
@@ -293,6 +294,23 @@ def test_a_store_reevaluated_with_its_own_settings_reproduces_it_and_other_setti
         assert cell["checkpoints"][-1]["metrics"]["sa"] != same[origin]["checkpoints"][-1]["metrics"]["sa"]
     plan = plan_evaluation([kept_store], EvaluateOptions(out=tmp_path / "same"), load_plugins())
     assert len(plan.skipped) == len(trained) and not plan.to_run  # resumable: the same cells are done
+    # the entry's own motor noise was kept above (or the metrics would differ); --set chooses for all
+    noise = {"kind": "motor_noise", "std": 0.05, "scale": None}
+    assert [_variability(tmp_path / "same", c["id"]) for c in same.values()] == [noise] * len(same)
+    plain = _by_origin(evaluate([kept_store], tmp_path / "plain", 'evaluation.variability={kind="none"}'))
+    for origin, cell in plain.items():
+        assert _variability(tmp_path / "plain", cell["id"])["kind"] == "none"
+        assert cell["checkpoints"][-1]["metrics"]["sa"] != same[origin]["checkpoints"][-1]["metrics"]["sa"]
+
+
+def _variability(root: Path, cell_id: str) -> dict:
+    """The variability a stored cell was evaluated with (its spec's settings)."""
+    store = Store.open(root)
+    try:
+        (text,) = store.connection.execute("SELECT spec_json FROM cells WHERE id = ?", (cell_id,)).fetchone()
+    finally:
+        store.close()
+    return json.loads(text)["settings"]["variability"]
 
 
 def test_the_store_itself_is_never_the_output(kept_store):
