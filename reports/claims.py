@@ -9,6 +9,7 @@ regressions::
     python reports/claims.py controller STORE --controller pd       # a controller vs a trained algorithm
     python reports/claims.py algorithms STORE --a sac --b td3       # two algorithms, agent by agent
     python reports/claims.py gait STORE                             # gait modes, speeds, springs (ch. 4)
+    python reports/claims.py protocols STORE --against OTHER        # the same models, two evaluations
 
 Means and sds are over seeds (sd with ddof 1); every p-value is two-sided; n is the number of seeds per
 group. Flagged checkpoints are reported as counts (the degenerate ones apart), never dropped here (the
@@ -221,6 +222,59 @@ def algorithms_claims(report: Mapping[str, Any], a: str, b: str) -> dict[str, An
         for alg, chosen in group.items():
             entry[alg]["per_checkpoint"] = _per_checkpoint(chosen, ("sa", "performance"))
         out["agents"][label] = entry
+    return out
+
+
+PROTOCOL_METRICS = ("fsa", "dsa", "sea", "performance", "window_error", "ucm", "ucm_z")
+
+
+def _origin(cell: Mapping[str, Any]) -> str:
+    """The trained cell behind ``cell``: its ``synbench evaluate`` source cell, else its own id."""
+    source = (cell.get("evaluated") or {}).get("source") or {}
+    return str(source.get("cell") or cell["id"])
+
+
+def protocols_claims(report: Mapping[str, Any], against: Mapping[str, Any]) -> dict[str, Any]:
+    """The same trained models under two evaluation protocols (e.g. a store and ``synbench evaluate`` of it).
+
+    Per agent label and algorithm: each protocol's flag counts (degenerate apart) and run-level values, and
+    a paired t-test (scipy's ``ttest_rel``, two-sided) over the seeds, paired by the trained cell behind each
+    (:func:`_origin`): ``report`` minus ``against``.
+    """
+    mine = {_origin(c): c for c in finished(report)}
+    theirs = {_origin(c): c for c in finished(against)}
+    shared = [key for key in mine if key in theirs]
+    if not shared:
+        sys.exit("claims.py protocols: the two stores share no trained cell (evaluate one from the other)")
+    out: dict[str, Any] = {
+        "protocols": [variability(report), variability(against)],
+        "paired_cells": len(shared),
+        "agents": {},
+    }
+    groups = dict.fromkeys((mine[k]["agent_label"], mine[k]["algorithm"]) for k in shared)
+    for label, algorithm in groups:
+        keys = [k for k in shared if (mine[k]["agent_label"], mine[k]["algorithm"]) == (label, algorithm)]
+        entry: dict[str, Any] = {"seeds": [mine[k]["seed"] for k in keys]}
+        for side, cells in (("store", [mine[k] for k in keys]), ("against", [theirs[k] for k in keys])):
+            entry[side] = _run_values(cells) | flag_counts(cells)
+        entry["paired"] = {}
+        for metric in PROTOCOL_METRICS:
+            pairs = [
+                (mine[k]["run_metrics"].get(metric), theirs[k]["run_metrics"].get(metric)) for k in keys
+            ]
+            pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
+            if len(pairs) < 2:
+                continue
+            a, b = (np.array(side, dtype=float) for side in zip(*pairs, strict=True))
+            with warnings.catch_warnings():  # identical pairs give nan: reported as such
+                warnings.simplefilter("ignore")
+                test = scipy_stats.ttest_rel(a, b)
+            entry["paired"][metric] = {
+                "mean_difference": float(np.mean(a - b)),
+                "p": None if not np.isfinite(test.pvalue) else float(test.pvalue),
+                "n": len(pairs),
+            }
+        out["agents"][f"{label} / {algorithm}"] = entry
     return out
 
 
@@ -452,6 +506,9 @@ def parser() -> argparse.ArgumentParser:
     gait.add_argument("--speeds", type=float, nargs="+", default=[3.0, 5.0], help="gallop vs trot speeds")
     gait.add_argument("--spring-speed", type=float, default=3.0, help="target speed of the spring presets")
     gait.add_argument("--fraction", type=_fraction, default=0.9, help="convergence: share of the final value")
+    protocols = sub.add_parser("protocols", help="the same trained models under two evaluation protocols")
+    protocols.add_argument("store")
+    protocols.add_argument("--against", required=True, help="the other store (e.g. synbench evaluate of it)")
     return parser
 
 
@@ -463,6 +520,8 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
         claims = controller_claims(report, args.controller)
     elif args.kind == "gait":
         claims = gait_claims(report, args.mode_speed, args.speeds, args.spring_speed, args.fraction)
+    elif args.kind == "protocols":
+        return protocols_claims(report, load_report(args.against))
     else:
         claims = algorithms_claims(report, args.a, args.b)
     claims["variability"] = variability(report)

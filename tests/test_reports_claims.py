@@ -146,6 +146,36 @@ def test_the_ucm_index_is_claimed_over_the_cells_that_have_a_null_space(claims):
     assert claims.variability(noisy) == {"kind": "motor_noise", "std": 0.05}
 
 
+def test_two_protocols_of_the_same_models_are_paired_by_the_trained_cell(claims):
+    """A store vs `synbench evaluate` of it: seeds paired by the source cell, whatever the order."""
+    degenerate = "degenerate: rollouts identical (spread 1e-07 < 0.001), so R²₁ = 1 and SA is maximal"
+    noisy_sea, plain_sea = [3.1, 3.5, 2.9], [0.4, 1.6, 0.2]
+    trained = [
+        {**_cell("arm", "sac", s, {}, {"sea": v, "ucm": 0.5 + s}, [(0, False, {})]), "id": f"c{s}"}
+        for s, v in enumerate(noisy_sea)
+    ]
+    evaluated = [
+        {
+            **_cell("arm", "sac", s, {}, {"sea": v, "ucm": None}, [(0, True, {})]),
+            "id": f"e{s}",
+            "evaluated": {"source": {"cell": f"c{s}"}},
+        }
+        for s, v in reversed(list(enumerate(plain_sea)))
+    ]
+    for cell in evaluated:
+        cell["checkpoints"][0]["flag_reason"] = degenerate
+    noise = {"evaluation": {"variability": {"kind": "motor_noise", "std": 0.02}}}
+    out = claims.protocols_claims({"cells": trained, "suite": noise}, {"cells": evaluated, "suite": {}})
+    entry = out["agents"]["arm / sac"]
+    assert out["paired_cells"] == 3 and out["protocols"][1] == {"kind": "none"}
+    paired = stats.ttest_rel(noisy_sea, plain_sea)
+    assert entry["paired"]["sea"]["p"] == pytest.approx(paired.pvalue)
+    difference = np.mean(np.subtract(noisy_sea, plain_sea))
+    assert entry["paired"]["sea"]["mean_difference"] == pytest.approx(difference)
+    assert "ucm" not in entry["paired"]  # undefined on one side: not tested
+    assert (entry["store"]["degenerate_checkpoints"], entry["against"]["degenerate_checkpoints"]) == (0, 3)
+
+
 def test_a_controller_and_a_trained_policy_are_compared_on_the_ucm_index(claims):
     pd_ucm, sac_ucm = [0.2, 0.25, 0.22], [0.9, 1.1, 1.0]
     cells = [_cell("7dof", "pd", s, {}, {"ucm": v}, []) for s, v in enumerate(pd_ucm)]
