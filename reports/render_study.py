@@ -201,7 +201,9 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
     if kind == "sweep":
         param = claims["param"]
         metrics = [
-            m for m in ("sea", "fsa", "performance", "window_error", "convergence_steps") if m in claims
+            m
+            for m in ("sea", "fsa", "performance", "window_error", "convergence_steps", "ucm", "ucm_z")
+            if m in claims
         ]
         values = list(claims[metrics[0]]["by_value"]) if metrics else []
         out = [f"| metric | {' | '.join(f'{param} = {v}' for v in values)} | Spearman ρ (p) | n |"]
@@ -210,7 +212,8 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
             entry = claims[m]
             cells = [_ms(entry["by_value"].get(v)) for v in values]
             rho = f"{entry['spearman_rho']:.2f} ({entry['spearman_p']:.2g})"
-            out.append(f"| {m} | {' | '.join(cells)} | {rho} | {claims['n_cells']} |")
+            n = sum(v.get("n", 0) for v in entry["by_value"].values())  # the cells where m is defined
+            out.append(f"| {m} | {' | '.join(cells)} | {rho} | {n} |")
         out.append("")
         out.append(f"{claims['flagged_checkpoints']} of {claims['checkpoints']} checkpoints flagged.")
         return out
