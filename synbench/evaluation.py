@@ -125,9 +125,15 @@ def _value(text: str) -> Any:
 
 
 def _merged(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
+    """``override`` over ``base``, table by table.
+
+    A table with a ``kind`` (``evaluation.variability``) replaces the one it overrides whole, since its
+    other keys depend on its kind (``std`` for motor noise, ``scale`` for policy sampling, none for none).
+    """
     merged = copy.deepcopy(dict(base))
     for key, value in override.items():
-        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+        tagged = isinstance(value, Mapping) and "kind" in value
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping) and not tagged:
             merged[key] = _merged(merged[key], value)
         else:
             merged[key] = copy.deepcopy(value)

@@ -22,7 +22,7 @@ import yaml
 from conftest import run_cli
 
 from synbench.errors import SynbenchError
-from synbench.evaluation import EvaluateOptions, parse_settings, plan_evaluation
+from synbench.evaluation import EvaluateOptions, _merged, parse_settings, plan_evaluation
 from synbench.plugins import load_plugins
 from synbench.rollout import RolloutBatch
 from synbench.runner import execute
@@ -464,6 +464,14 @@ def test_settings_are_toml_values_under_three_prefixes():
         "evaluation": {"rollouts": 5, "variant": "vaf", "window": {"start": 3}},
         "agent": {"kwargs": {"reset_noise_scale": 0.2}},
         "hyperparameters": {"net_arch": [8, 8]},
+    }
+    # a variability replaces the stored one whole: motor noise's std does not carry over to kind none
+    stored = {"rollouts": 10, "variability": {"kind": "motor_noise", "std": 0.02}, "window": {"start": 1}}
+    given = parse_settings(['evaluation.variability={kind="none"}', "evaluation.window={ length = 9 }"])
+    assert _merged(stored, given["evaluation"]) == {
+        "rollouts": 10,
+        "variability": {"kind": "none"},
+        "window": {"start": 1, "length": 9},
     }
     with pytest.raises(SynbenchError, match=r"evaluation\.rollouts is set twice"):
         parse_settings(["evaluation.rollouts=5", "evaluation.rollouts=6"])
