@@ -45,7 +45,9 @@ def test_sac_runs_on_every_agent_and_every_metric_is_finite(tmp_path):
                     continue
                 assert metrics[name] is not None and math.isfinite(metrics[name]), (cell["id"], name)
         areas = [c["metrics"]["sa"] for c in cell["checkpoints"] if c["metrics"]["sa"] is not None]
-        assert cell["run_metrics"]["fsa"] == areas[-1]
+        # FSA is the last defined area; none where every checkpoint saturated (on an AVX2 CPU, one cell's
+        # 150- and 300-step policies both did: float32 kernels differ by CPU kind, and so does training)
+        assert cell["run_metrics"]["fsa"] == (areas[-1] if areas else None)
         assert (cell["run_metrics"]["sea"] is None) == (len(areas) < 2)
     assert kinds == {
         "HC-2dof": "distance",
