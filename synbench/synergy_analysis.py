@@ -71,11 +71,13 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
         travelled = float(np.sum(batch.forward_velocity[0]) * batch.dt)
         if abs(travelled) < settings.static_distance:
             reasons.append(f"rollout 0 travelled {travelled:.3g} m < {settings.static_distance:g} m")
+    spread = float(signal[:, start : start + length].std(axis=1).mean())
     flat_signal, which = still_signal(batch, signal)
-    still = float(flat_signal[:, start : start + length].std(axis=1).mean())
+    still = (
+        spread if flat_signal is signal else float(flat_signal[:, start : start + length].std(axis=1).mean())
+    )
     if still < settings.static_signal_std:
         reasons.append(f"signal std {still:.3g} < {settings.static_signal_std:g}{which}")
-    spread = float(signal[:, start : start + length].std(axis=1).mean())
     if spread >= settings.static_signal_std:  # a flat signal is flagged already
         between = synergy.rollout_spread(signal, start, length, settings.align)
         analysis.metrics["rollout_spread"] = between
