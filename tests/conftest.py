@@ -160,9 +160,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 
 def _smoke_run(tmp_path_factory: pytest.TempPathFactory, suite: str) -> Path:
+    from golden_sets import smoke_command  # the golden numbers' run (tests/golden_sets.py)
+
     out = tmp_path_factory.mktemp(suite) / "store"
-    command = ["run", f"suites/{suite}.toml", "--profile", "smoke", "--workers", "2", "--out", str(out), "-q"]
-    result = run_cli(*command, timeout=1800)
+    result = run_cli(*smoke_command(suite, out), timeout=1800)
     assert result.returncode == 0, result.stderr
     return out
 

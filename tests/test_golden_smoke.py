@@ -3,18 +3,20 @@
 ``tests/golden/`` was written by synbench 0.1.0 before the metric table existed (issue "one metric
 contract"): the cell ids of every standard suite under every profile, and every stored number of the
 smoke cells (run on a 2-core machine with ``--workers 2``, one torch thread per cell, which makes SB3
-training deterministic on one kind of CPU; see :func:`_assert_same_numbers` for another kind). A change
-that moves a cell id or a number fails here; a deliberate change of the numbers must regenerate the golden
-files and say why in its commit.
+training deterministic on one kind of machine; ``tests/golden/machines/`` holds the same numbers as other
+kinds compute them, see :mod:`golden_sets`). A change that moves a cell id or a number fails here; a
+deliberate change of the numbers must regenerate the golden files and say why in its commit.
 """
 
 from __future__ import annotations
 
 import json
 import shutil
+import sqlite3
 
 import pytest
 from conftest import REPO, run_cli
+from golden_sets import kind_name, legacy_sets, machine_kind, numbers_like, recorded_kinds, smoke_command
 
 from synbench.cells import expand_cells
 from synbench.leaderboard import build_report
@@ -39,23 +41,18 @@ def test_every_standard_suite_and_profile_keeps_its_cell_ids():
         assert seen[key] == ids, key
 
 
-def _flagged_as_in_0_1_0(checkpoint: dict) -> bool:
-    """The flag without the degenerate-rollouts reason, which synbench 0.1.0 did not have.
-
-    Added deliberately after the golden files: PD on the 3-DOF arm drives its rollouts onto one
-    trajectory (spread ~1e-14), so its SA is the maximum K − 1 by construction and is now flagged.
-    """
-    reasons = [r for r in (checkpoint["flag_reason"] or "").split("; ") if r]
-    return any(not r.startswith("degenerate") for r in reasons)
-
-
 SAME_REL = SAME_ABS = 1e-6
-"""Tolerances of a golden number: a few float32 ulps (eps 1.2e-7), absolute for the run-level differences
-of SA values of 1 to 8 (DSA, SEA)."""
+"""Tolerances of a golden number on its own machine kind: a few float32 ulps (eps 1.2e-7), absolute for
+the run-level differences of SA values of 1 to 8 (DSA, SEA)."""
+
+UNTRAINED_REL = 1e-3
+"""Tolerance of a checkpoint before any gradient step on any machine kind: the same initial policy, whose
+float32 forward pass differs between kinds by a few ulps, grown over up to 720 physics steps into at most
+1.5e-4 relative (measured: AMD EPYC, AVX2, against the legacy numbers)."""
 
 
-def _same(got, want) -> bool:
-    return got is None if want is None else got == pytest.approx(want, rel=SAME_REL, abs=SAME_ABS)
+def _same(got, want, rel: float = SAME_REL) -> bool:
+    return got is None if want is None else got == pytest.approx(want, rel=rel, abs=SAME_ABS)
 
 
 def _untrained(cell: dict, step: int) -> bool:
@@ -63,87 +60,135 @@ def _untrained(cell: dict, step: int) -> bool:
     return step <= int(cell["hyperparameters"].get("learning_starts", 0) or 0)
 
 
-def _assert_same_numbers(golden_cells: dict, out) -> None:
-    """Every golden number, or (on another kind of CPU) those of the checkpoints before any training.
+def _differences(got: dict, want: dict, legacy: bool) -> list[tuple]:
+    """Where ``got`` (:func:`golden_sets.numbers_like`) differs from one recorded set of a suite.
 
-    SB3 training is deterministic with one torch thread, but its float32 arithmetic follows the CPU's
-    vector kernels (torch's CPU capability, e.g. AVX2 or AVX512): on an AMD EPYC (AVX2) the untrained SAC
-    policies' checkpoints already differed from the golden numbers by up to 1.5e-4 relative (tiny action
-    differences, grown over 720 physics steps) and the trained ones by up to 46 % (joint_correlation at
-    step 400), while the PD controller's matched exactly. So the checkpoints before any gradient step
-    decide: where they match, this CPU computes as the golden machine did and every number must match;
-    where they do not, the controllers' numbers must still match and the test is skipped, saying why.
+    ``(cell id, step or "run", key, got, want)`` per difference. ``legacy``: ``want`` is synbench 0.1.0's
+    set, whose ``flagged_checkpoints`` did not count the degenerate flags added since (so at least).
     """
+    off = []
+    for cell_id, expected in want.items():
+        mine = got[cell_id]
+        for have, need in zip(mine["checkpoints"], expected["checkpoints"], strict=True):
+            for key in ("window", "flagged"):
+                if have[key] != need[key]:
+                    off.append((cell_id, need["step"], key, have[key], need[key]))
+            off += [
+                (cell_id, need["step"], name, have["metrics"][name], value)
+                for name, value in need["metrics"].items()
+                if not _same(have["metrics"][name], value)
+            ]
+        for name, value in expected["run_metrics"].items():
+            have = mine["run_metrics"][name]
+            at_least = name == "flagged_checkpoints" and legacy
+            if not (have >= value if at_least else _same(have, value)):
+                off.append((cell_id, "run", name, have, value))
+    return off
+
+
+def _assert_same_numbers(suite: str, out) -> None:
+    """The smoke run in ``out`` computes the golden numbers (see :mod:`golden_sets` for the machine kinds).
+
+    On every machine: each golden cell done with the golden checkpoint schedule, every number of a
+    controller (no training: the same on every CPU) as in the legacy set, and every number of a checkpoint
+    before any gradient step within :data:`UNTRAINED_REL` of it. Then, where this machine's kind is
+    recorded, every number, window and flag exactly as that kind's file has it; where it is not, exactly as
+    one of the recorded sets, or the test is skipped, naming the kind and how to record it (a trained
+    number cannot tell a moved number from another kind's arithmetic).
+    """
+    legacy = legacy_sets()[suite]
     store = Store.open(out)
     try:
         stored = {c["id"]: c for c in store.cells()}
-        assert set(golden_cells) <= set(stored)
-        numbers = []  # (cell id, where, untrained?, metric, got, want)
-        for cell_id, expected in golden_cells.items():
+        assert set(legacy) <= set(stored)
+        for cell_id, expected in legacy.items():
             assert stored[cell_id]["status"] == expected["status"] == "done", cell_id
-            checkpoints = store.checkpoints(cell_id)
-            assert [c["step"] for c in checkpoints] == [c["step"] for c in expected["checkpoints"]]
-            for got, want in zip(checkpoints, expected["checkpoints"], strict=True):
-                where, untrained = f"{cell_id} @ {want['step']}", _untrained(stored[cell_id], want["step"])
-                if untrained:  # a trained policy's window and flags follow its numbers
-                    assert got["window"] == want["window"], where
-                    assert _flagged_as_in_0_1_0(got) == want["flagged"], where
-                for name, value in want["metrics"].items():
-                    numbers.append((cell_id, where, untrained, name, got["metrics"][name], value))
-            run_metrics = store.run_metrics(cell_id)
-            untrained = _untrained(stored[cell_id], max(c["step"] for c in checkpoints))
-            for name, value in expected["run_metrics"].items():
-                if name == "flagged_checkpoints":  # counts the new degenerate flags too
-                    assert run_metrics[name] >= value, cell_id
-                    continue
-                numbers.append((cell_id, cell_id, untrained, name, run_metrics[name], value))
-        off = [n for n in numbers if not _same(n[4], n[5])]
-        if not off:
-            return
-        controllers = [n for n in off if max(stored[n[0]]["checkpoint_schedule"]) == 0]
-        assert not controllers, controllers[:3]  # a controller computes the same on every CPU
-        untrained = [n for n in off if n[2]]
-        if not untrained:  # this CPU computes as the golden machine did: a number moved
-            raise AssertionError(off[:3])
-        first = untrained[0]
-        pytest.skip(
-            f"{len(off)} of {len(numbers)} golden numbers differ on this CPU kind (torch CPU capability "
-            f"{_cpu_capability()}), {len(untrained)} of them before any training, e.g. {first[1]} "
-            f"{first[3]} {first[4]!r} vs {first[5]!r}; the controllers' numbers all match"
-        )
+            steps = [c["step"] for c in store.checkpoints(cell_id)]
+            assert steps == [c["step"] for c in expected["checkpoints"]], cell_id
     finally:
         store.close()
+    got = numbers_like(legacy, out)
+    for cell_id, expected in legacy.items():
+        controller = max(stored[cell_id]["checkpoint_schedule"]) == 0
+        for have, need in zip(got[cell_id]["checkpoints"], expected["checkpoints"], strict=True):
+            if not _untrained(stored[cell_id], need["step"]):
+                continue
+            where = f"{cell_id} @ {need['step']}"
+            assert (have["window"], have["flagged"]) == (need["window"], need["flagged"]), where
+            rel = SAME_REL if controller else UNTRAINED_REL
+            for name, value in need["metrics"].items():
+                assert _same(have["metrics"][name], value, rel), (where, name, have["metrics"][name], value)
+        if controller:
+            assert not _differences({cell_id: got[cell_id]}, {cell_id: expected}, legacy=True), cell_id
 
-
-def _cpu_capability() -> str:
-    import torch
-
-    return str(torch.backends.cpu.get_cpu_capability())
-
-
-def _golden(suite: str) -> dict:
-    return json.loads((GOLDEN / "smoke_metrics.json").read_text())[suite]
+    kind = kind_name(machine_kind())
+    kinds = recorded_kinds()
+    if kind in kinds:
+        off = _differences(got, kinds[kind]["suites"][suite], legacy=False)
+        assert not off, (f"{len(off)} numbers differ from this machine kind's ({kind}), e.g.", off[:3])
+        return
+    sets = {"legacy": _differences(got, legacy, legacy=True)}
+    sets.update({name: _differences(got, k["suites"][suite], legacy=False) for name, k in kinds.items()})
+    if any(not off for off in sets.values()):
+        return
+    closest = min(sets, key=lambda name: len(sets[name]))
+    pytest.skip(
+        f"this machine kind ({kind}) is not recorded, and its trained numbers match no recorded set "
+        f"(closest: {closest}, {len(sets[closest])} differ, e.g. {sets[closest][0]}); the controllers' and "
+        "the untrained checkpoints' numbers match. Record it: python tests/golden_sets.py record"
+    )
 
 
 def test_arm_pd_smoke_cells_reproduce_the_golden_numbers(arm_pd_smoke):
     """The arm suite's smoke run (shared with tests/test_pd_plugin.py: trained once per session)."""
-    _assert_same_numbers(_golden("arm_pd"), arm_pd_smoke)
+    _assert_same_numbers("arm_pd", arm_pd_smoke)
+
+
+def _moved(store, tmp_path, cell_id: str, step: int, metric: str, factor: float):
+    """A copy of ``store`` with one checkpoint number multiplied by ``factor``."""
+    copy = tmp_path / "moved"
+    shutil.copytree(store, copy)
+    with sqlite3.connect(copy / "synbench.db") as db:
+        changed = db.execute(
+            "UPDATE checkpoint_metrics SET value = value * ? WHERE cell_id = ? AND step = ? AND metric = ?",
+            (factor, cell_id, step, metric),
+        ).rowcount
+    assert changed == 1
+    return copy
+
+
+SAC_CELL = "Arm3D-3dof-circle-sac-s0-d72912f841"
+"""An arm_pd smoke SAC cell: learning_starts 200, checkpoints at 200 (untrained), 400 and 600."""
+
+
+def test_a_moved_untrained_number_fails_on_every_machine_kind(arm_pd_smoke, tmp_path):
+    moved = _moved(arm_pd_smoke, tmp_path, SAC_CELL, 200, "sa", 1.01)  # 1 % > UNTRAINED_REL
+    with pytest.raises(AssertionError, match=SAC_CELL):
+        _assert_same_numbers("arm_pd", moved)
+
+
+def test_a_moved_trained_number_fails_where_the_machine_kind_is_recorded(arm_pd_smoke, tmp_path):
+    kind = kind_name(machine_kind())
+    if kind not in recorded_kinds():
+        pytest.skip(f"this machine kind ({kind}) is not recorded: its trained numbers decide nothing")
+    moved = _moved(arm_pd_smoke, tmp_path, SAC_CELL, 600, "energy", 1 + 1e-5)  # a few ulps more than SAME_REL
+    with pytest.raises(AssertionError, match="differ from this machine kind"):
+        _assert_same_numbers("arm_pd", moved)
 
 
 @pytest.mark.slow
 def test_locomotion_smoke_cells_reproduce_the_golden_numbers(locomotion_smoke):
     """The locomotion suite's smoke run (shared with tests/test_run_e2e.py's slow test)."""
-    _assert_same_numbers(_golden("locomotion"), locomotion_smoke)
+    _assert_same_numbers("locomotion", locomotion_smoke)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("suite, extra", [("gait", []), ("redundancy", ["--seeds", "1"])])
-def test_smoke_cells_reproduce_the_golden_numbers(suite, extra, tmp_path):
+@pytest.mark.parametrize("suite", ["gait", "redundancy"])
+def test_smoke_cells_reproduce_the_golden_numbers(suite, tmp_path):
     out = tmp_path / suite
-    args = ["run", f"suites/{suite}.toml", "--profile", "smoke", "--workers", "2", "--out", str(out), "-q"]
-    result = run_cli(*args, *extra, timeout=1800)
+    result = run_cli(*smoke_command(suite, out), timeout=1800)
     assert result.returncode == 0, result.stderr
-    _assert_same_numbers(_golden(suite), out)
+    _assert_same_numbers(suite, out)
 
 
 def _main_comparisons(table: dict) -> list[dict]:
