@@ -47,13 +47,13 @@ class Study:
 
 STUDIES: dict[str, Study] = {
     "arm3d-torque": Study(
-        "Arm3D 7-DOF circle: torque sweep (SAC, thesis Fig. 3.12)",
+        "Arm3D 7-DOF circle: torque sweep, evaluated with motor noise std 0.02 (SAC, thesis Fig. 3.12)",
         "suites/redundancy.toml",
         ("--profile", "quick", "--algo", "sac", "--only", "sweep=torque_scale"),
         ("sweep", "--param", "torque_scale"),
     ),
     "arm3d-reach": Study(
-        "Arm3D 7-DOF circle: reach sweep (SAC, thesis Fig. 3.10)",
+        "Arm3D 7-DOF circle: reach sweep, evaluated with motor noise std 0.02 (SAC, thesis Fig. 3.10)",
         "suites/redundancy.toml",
         ("--profile", "quick", "--algo", "sac", "--only", "sweep=reach"),
         ("sweep", "--param", "reach"),
