@@ -89,6 +89,26 @@ STUDIES: dict[str, Study] = {
         ("--profile", "quick"),
         ("gait",),
     ),
+    # the gait study in three slices, one per session on two cores (21 cells of 50k steps take about 4 h
+    # there); together they are the 21 cells of "gait", and claims.py gait reads whatever a slice holds
+    "gait-modes": Study(
+        "Gait modes at 3 m/s, default springs: free vs trot vs gallop (SAC, thesis Figs. 4.3, 4.4, 4.6, 4.9)",
+        "suites/gait.toml",
+        ("--profile", "quick", "--only", "target_speed=3.0", "--only", "spring=default"),
+        ("gait",),
+    ),
+    "gait-speed5": Study(
+        "Gallop vs trot at 5 m/s, default springs (SAC, thesis Fig. 4.9)",
+        "suites/gait.toml",
+        ("--profile", "quick", "--only", "target_speed=5.0"),
+        ("gait",),
+    ),
+    "gait-springs": Study(
+        "Gallop at 3 m/s with the minimum and maximum spring presets (SAC, thesis Figs. 4.11, 4.12)",
+        "suites/gait.toml",
+        ("--profile", "quick", "--only", "spring=min,max"),
+        ("gait",),
+    ),
 }
 """Every curated study by directory name, with the arguments its run used."""
 

@@ -74,13 +74,29 @@ def test_the_load_lines_are_those_from_the_studys_start_to_its_end(render):
 
 
 def _options(args):
-    given = dict(zip(args[::2], args[1::2], strict=True))
-    return given.get("--profile"), given.get("--algo"), given.get("--only")
+    pairs = list(zip(args[::2], args[1::2], strict=True))
+    given = dict(pairs)
+    return given.get("--profile"), given.get("--algo"), [v for k, v in pairs if k == "--only"]
 
 
-@pytest.mark.parametrize(
-    "name", ["arm3d-torque", "arm3d-reach", "arm2d-dof-noise", "arm3d-pd-sac-noise", "hc-sac-td3", "gait"]
-)
+STUDY_NAMES = [
+    "arm3d-torque",
+    "arm3d-reach",
+    "arm2d-dof-noise",
+    "arm3d-pd-sac-noise",
+    "hc-sac-td3",
+    "gait",
+    "gait-modes",
+    "gait-speed5",
+    "gait-springs",
+]
+
+
+def test_the_studies_tested_here_are_every_study(render):
+    assert sorted(STUDY_NAMES) == sorted(render.STUDIES)
+
+
+@pytest.mark.parametrize("name", STUDY_NAMES)
 def test_every_studys_command_selects_cells_its_claims_can_use(render, name):
     study = render.STUDIES[name]
     profile, algorithm, only = _options(study.run_args)
@@ -88,7 +104,7 @@ def test_every_studys_command_selects_cells_its_claims_can_use(render, name):
         REPO / study.suite,
         profile=profile,
         algorithms=[algorithm] if algorithm else None,
-        only=[only] if only else None,
+        only=only or None,
         plugins=create_plugin_manager(),
     )
     assert plan.cells, name
