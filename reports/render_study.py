@@ -183,18 +183,23 @@ def load_averages(queue_log: str, name: str) -> list[str]:
     """The ``load average`` lines the queue log holds from the study's start marker to its end marker.
 
     The queue log has ``== NAME start ISO`` and ``== NAME end ISO rc=N`` lines; ``uptime`` lines in
-    between (or right after the end marker) record the machine's load while the study ran.
+    between (or right after the end marker) record the machine's load while the study ran. Another
+    study's markers in between (one that ran beside it) do not end the span; without an end marker (a run
+    still going, or killed) it runs to the log's end.
     """
     lines = queue_log.splitlines()
     starts = [i for i, line in enumerate(lines) if line.startswith(f"== {name} start")]
     if not starts:
         return []
-    found, start = [], starts[-1]
-    for line in lines[start + 1 :]:
+    found, ended = [], False
+    for line in lines[starts[-1] + 1 :]:
+        if line.startswith(f"== {name} end"):
+            ended = True
+            continue
+        if ended and line.startswith("== "):
+            break
         if "load average" in line:
             found.append(" ".join(line.split()))
-        if line.startswith("== ") and not line.startswith(f"== {name} end"):
-            break
     return found
 
 

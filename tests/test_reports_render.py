@@ -71,6 +71,10 @@ def test_the_load_lines_are_those_from_the_studys_start_to_its_end(render):
         "19:41:00 up 3:18, 0 user, load average: 2.00, 2.00, 2.00"
     ]
     assert render.load_averages(QUEUE_LOG, "gait") == []
+    beside = "== a start\n load average: 1\n== b start\n load average: 2\n== a end rc=0\n load average: 3\n"
+    beside += "== b end rc=0\n load average: 4\n== c start\n load average: 5\n"
+    assert render.load_averages(beside, "a") == ["load average: 1", "load average: 2", "load average: 3"]
+    assert render.load_averages(beside, "b") == ["load average: 2", "load average: 3", "load average: 4"]
 
 
 def _options(args):
