@@ -171,8 +171,21 @@ def _smoke_run(tmp_path_factory: pytest.TempPathFactory, suite: str) -> Path:
 @pytest.fixture(scope="session")
 def arm_pd_smoke(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The store of ``synbench run suites/arm_pd.toml --profile smoke --workers 2`` (12 cells: PD and SAC
-    on three Arm3D tasks, 2 seeds; the CI gate's run). Read it, never write to it: copy it first."""
+    on three Arm3D tasks, 2 seeds; the CI gate's run). Slow tests only: its SAC cells train for about a
+    minute on two cores. Read it, never write to it: copy it first."""
     return _smoke_run(tmp_path_factory, "arm_pd")
+
+
+@pytest.fixture(scope="session")
+def arm_pd_controllers(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The store of the arm suite's smoke run with ``--algo pd`` (the 6 PD controller cells of
+    :func:`arm_pd_smoke`, same ids; no training, a few seconds). Read it, never write to it."""
+    from golden_sets import smoke_command
+
+    out = tmp_path_factory.mktemp("arm_pd_controllers") / "store"
+    result = run_cli(*smoke_command("arm_pd", out), "--algo", "pd", timeout=600)
+    assert result.returncode == 0, result.stderr
+    return out
 
 
 @pytest.fixture(scope="session")

@@ -86,8 +86,11 @@ def _differences(got: dict, want: dict, legacy: bool) -> list[tuple]:
     return off
 
 
-def _assert_same_numbers(suite: str, out) -> None:
+def _assert_same_numbers(suite: str, out, only=None) -> None:
     """The smoke run in ``out`` computes the golden numbers (see :mod:`golden_sets` for the machine kinds).
+
+    ``only``: a predicate on a legacy cell id; the run in ``out`` then needs to hold only those cells (e.g.
+    the controllers of a run with ``--algo pd``), and only they are compared.
 
     On every machine: each golden cell done with the golden checkpoint schedule, every number of a
     controller (no training: the same on every CPU) as in the legacy set, and every number of a checkpoint
@@ -96,7 +99,8 @@ def _assert_same_numbers(suite: str, out) -> None:
     one of the recorded sets, or the test is skipped, naming the kind and how to record it (a trained
     number cannot tell a moved number from another kind's arithmetic).
     """
-    legacy = legacy_sets()[suite]
+    legacy = {k: v for k, v in legacy_sets()[suite].items() if only is None or only(k)}
+    assert legacy, f"no golden cell of {suite} is selected"
     store = Store.open(out)
     try:
         stored = {c["id"]: c for c in store.cells()}
@@ -122,7 +126,10 @@ def _assert_same_numbers(suite: str, out) -> None:
             assert not _differences({cell_id: got[cell_id]}, {cell_id: expected}, legacy=True), cell_id
 
     kind = kind_name(machine_kind())
-    kinds = recorded_kinds()
+    kinds = {
+        name: {**k, "suites": {suite: {c: k["suites"][suite][c] for c in legacy}}}
+        for name, k in recorded_kinds().items()
+    }
     if kind in kinds:
         off = _differences(got, kinds[kind]["suites"][suite], legacy=False)
         assert not off, (f"{len(off)} numbers differ from this machine kind's ({kind}), e.g.", off[:3])
@@ -139,11 +146,6 @@ def _assert_same_numbers(suite: str, out) -> None:
     )
 
 
-def test_arm_pd_smoke_cells_reproduce_the_golden_numbers(arm_pd_smoke):
-    """The arm suite's smoke run (shared with tests/test_pd_plugin.py: trained once per session)."""
-    _assert_same_numbers("arm_pd", arm_pd_smoke)
-
-
 def _moved(store, tmp_path, cell_id: str, step: int, metric: str, factor: float):
     """A copy of ``store`` with one checkpoint number multiplied by ``factor``."""
     copy = tmp_path / "moved"
@@ -157,16 +159,42 @@ def _moved(store, tmp_path, cell_id: str, step: int, metric: str, factor: float)
     return copy
 
 
+def _is_pd(cell_id: str) -> bool:
+    return "-pd-s" in cell_id
+
+
+def test_the_pd_controllers_reproduce_the_golden_numbers_on_every_machine_kind(arm_pd_controllers):
+    """The arm suite's smoke run with ``--algo pd`` (6 cells, a few seconds): a controller computes the
+    same numbers on every CPU, so this default test holds them exactly wherever it runs; the SAC cells'
+    golden numbers (which need a minute of training on two cores) are the slow test below."""
+    _assert_same_numbers("arm_pd", arm_pd_controllers, only=_is_pd)
+
+
+def test_a_moved_controller_number_fails_on_every_machine_kind(arm_pd_controllers, tmp_path):
+    cell = "Arm3D-7dof-circle-pd-s1-01e2c8b1d3"
+    moved = _moved(arm_pd_controllers, tmp_path, cell, 0, "energy", 1 + 1e-5)  # a few ulps more than SAME_REL
+    with pytest.raises(AssertionError, match=cell):
+        _assert_same_numbers("arm_pd", moved, only=_is_pd)
+
+
+@pytest.mark.slow
+def test_arm_pd_smoke_cells_reproduce_the_golden_numbers(arm_pd_smoke):
+    """The arm suite's smoke run (shared with tests/test_pd_plugin.py: trained once per session)."""
+    _assert_same_numbers("arm_pd", arm_pd_smoke)
+
+
 SAC_CELL = "Arm3D-3dof-circle-sac-s0-d72912f841"
 """An arm_pd smoke SAC cell: learning_starts 200, checkpoints at 200 (untrained), 400 and 600."""
 
 
+@pytest.mark.slow
 def test_a_moved_untrained_number_fails_on_every_machine_kind(arm_pd_smoke, tmp_path):
     moved = _moved(arm_pd_smoke, tmp_path, SAC_CELL, 200, "sa", 1.01)  # 1 % > UNTRAINED_REL
     with pytest.raises(AssertionError, match=SAC_CELL):
         _assert_same_numbers("arm_pd", moved)
 
 
+@pytest.mark.slow
 def test_a_moved_trained_number_fails_where_the_machine_kind_is_recorded(arm_pd_smoke, tmp_path):
     kind = kind_name(machine_kind())
     if kind not in recorded_kinds():

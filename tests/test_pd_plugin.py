@@ -83,6 +83,7 @@ def test_pd_is_refused_on_an_agent_without_a_tracked_site(tmp_path):
     assert "It offers: ActuatedJoints, MujocoModel, StartSpread." in result.stderr
 
 
+@pytest.mark.slow
 def test_pd_next_to_sac_in_the_arm_suite(arm_pd_smoke):
     """`synbench run suites/arm_pd.toml --profile smoke` (2 seeds), shared with the golden test."""
     report = report_json(arm_pd_smoke)  # what the run printed with --format json
