@@ -277,10 +277,29 @@ def test_validate_and_the_reports_name_the_agents_of_each_variability():
         "trial-to-trial variability: none (deterministic actions from seeded start states), for HC "
         "(evaluation only)",
     ]
-    note = variability_note({"suite": suite.model_dump(mode="json")})
+    cells = [
+        {"agent": c.agent, "agent_label": c.agent_label, "variability": c.settings.variability.as_dict()}
+        for c in expand_cells(suite, create_plugin_manager())
+    ]
+    note = variability_note({"suite": suite.model_dump(mode="json"), "cells": cells})
     assert note == (
         "trial-to-trial variability: motor noise on the applied action, std 0.02 of the action half-range "
-        "for arm2d; none for the other agents, seeded per rollout (evaluation only, never training)."
+        "for arm2d; none for halfcheetah, seeded per rollout (evaluation only, never training)."
+    )
+    # a slice of the run (e.g. --only label=arm2d) holds only the cells with noise: said once, no agents
+    arm_only = {"suite": suite.model_dump(mode="json"), "cells": [c for c in cells if c["agent"] == "arm2d"]}
+    assert variability_note(arm_only) == (
+        "trial-to-trial variability: motor noise on the applied action, std 0.02 of the action half-range, "
+        "seeded per rollout (evaluation only, never training)."
+    )
+    only_hc = {"suite": suite.model_dump(mode="json"), "cells": [c for c in cells if c["agent"] != "arm2d"]}
+    assert variability_note(only_hc) is None
+    # one agent's cells under two variabilities (two entries of one agent): named by their labels
+    two = [{**cells[0], "agent_label": "arm2d(dof=8)", "variability": {"kind": "none"}}, *cells]
+    assert variability_note({"suite": suite.model_dump(mode="json"), "cells": two}) == (
+        "trial-to-trial variability: motor noise on the applied action, std 0.02 of the action half-range "
+        f"for {cells[0]['agent_label']}; none for arm2d(dof=8), halfcheetah, seeded per rollout (evaluation "
+        "only, never training)."
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -261,25 +262,45 @@ def summary_lines(report: Mapping[str, Any]) -> list[str]:
 
 
 def variability_note(report: Mapping[str, Any]) -> str | None:
-    """The run's trial-to-trial variability (``evaluation.variability``), unless it is ``none``.
+    """What made the evaluation rollouts of the report's cells differ (``cells[].variability``), if anything.
 
-    Agent entries that set their own (``[[agents]] evaluation``, a profile's ``agents_evaluation``) are
-    named with theirs; then the suite's own applies to the others.
+    One variability is said once. Several (agent entries that set their own: ``[[agents]] evaluation``, a
+    profile's ``agents_evaluation``) are each said with the agents whose cells use it; an agent whose
+    cells use more than one is named by its cells' labels. A cell without the key (a report built by hand)
+    has the suite's own.
     """
-    suite = report["suite"]
-    base = (suite.get("evaluation") or {}).get("variability") or {"kind": "none"}
-    own = [
-        (entry.get("label") or entry.get("name"), entry["evaluation"]["variability"])
-        for entry in suite.get("agents") or []
-        if isinstance(entry, Mapping) and entry.get("evaluation")
-    ]
-    if not own:
-        words = _variability_words(base)
+    suite_wide = (report["suite"].get("evaluation") or {}).get("variability") or {"kind": "none"}
+    cells = report.get("cells") or []
+    groups: dict[str, tuple[Mapping[str, Any], list[Mapping[str, Any]]]] = {}
+    for cell in cells or [None]:
+        table = (cell or {}).get("variability") or suite_wide
+        members = groups.setdefault(_variability_key(table), (table, []))[1]
+        if cell is not None:
+            members.append(cell)
+    if len(groups) == 1:
+        words = _variability_words(next(iter(groups.values()))[0])
         return None if words is None else f"{_VARIABILITY_PREFIX}{words}{_VARIABILITY_SUFFIX}"
-    parts = [f"{_variability_words(table) or 'none'} for {name}" for name, table in own]
-    if len(own) < len(suite.get("agents") or []):
-        parts.append(f"{_variability_words(base) or 'none'} for the other agents")
+    keys_of_agent: dict[str, set[str]] = {}
+    for key, (_, members) in groups.items():
+        for cell in members:
+            keys_of_agent.setdefault(cell["agent"], set()).add(key)
+    parts = []
+    for key in sorted(groups, key=lambda k: k == "none"):  # the active ones first
+        table, members = groups[key]
+        names: list[str] = []
+        for cell in members:
+            name = cell["agent"] if len(keys_of_agent[cell["agent"]]) == 1 else cell["agent_label"]
+            if name not in names:
+                names.append(name)
+        parts.append(f"{_variability_words(table) or 'none'} for {', '.join(names)}")
     return f"{_VARIABILITY_PREFIX}{'; '.join(parts)}{_VARIABILITY_SUFFIX}"
+
+
+def _variability_key(table: Mapping[str, Any]) -> str:
+    """Identical variabilities have one key (``none`` whatever else the table holds)."""
+    if table.get("kind", "none") == "none":
+        return "none"
+    return json.dumps({k: v for k, v in table.items() if v is not None}, sort_keys=True)
 
 
 _VARIABILITY_PREFIX = "trial-to-trial variability: "

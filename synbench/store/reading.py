@@ -107,6 +107,9 @@ class Store(Database):
             for key, empty in (("actuators", []), ("joint_pairs", {}), ("dt", None), ("sweep", None)):
                 cell[key] = spec.get(key, empty)  # recorded since schema 2
             cell["evaluated"] = spec.get("evaluated")  # synbench evaluate: the model files, not trained
+            # the cell's own trial-to-trial variability (evaluation.variability); stores written before it
+            # existed evaluated without any
+            cell["variability"] = (spec.get("settings") or {}).get("variability") or {"kind": "none"}
             by_id[cell["id"]] = cell
         order = cell_ids if cell_ids is not None else sorted(by_id)
         return [by_id[c] for c in order if c in by_id]
