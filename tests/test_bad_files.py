@@ -499,14 +499,22 @@ def test_a_full_disk_while_recording_the_run_is_one_line(plugins_on_path, tmp_pa
 
 
 # --------------------------------------------------------------------------------- read-only stores
-def test_a_read_only_store_is_reported_and_left_byte_identical(finished_store, site, tmp_path):
+@pytest.mark.parametrize(
+    "formats",
+    [
+        pytest.param(("md", "json", "csv"), id="tables"),
+        # the slow set (CI's second step): the HTML report draws every figure (about 8 s on two cores)
+        pytest.param(("html",), id="html", marks=pytest.mark.slow),
+    ],
+)
+def test_a_read_only_store_is_reported_and_left_byte_identical(finished_store, site, tmp_path, formats):
     store = tmp_path / "store"
     shutil.copytree(finished_store, store)
     before = hashes(store)
     for path in [*store.rglob("*"), store]:
         path.chmod(0o555 if path.is_dir() else 0o444)
     try:
-        for fmt in ("md", "json", "csv", "html"):
+        for fmt in formats:
             result = run_cli("report", str(store), "--format", fmt, pythonpath=site)
             assert result.returncode == 0, result.stderr
             if fmt == "json":
