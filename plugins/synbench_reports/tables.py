@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Mapping
 from typing import Any
+
+from synbench import NO_VARIABILITY, Variability
 
 
 def fmt(value: float | None, digits: int = 3) -> str:
@@ -271,52 +272,48 @@ def variability_note(report: Mapping[str, Any]) -> str | None:
     """
     suite_wide = (report["suite"].get("evaluation") or {}).get("variability") or {"kind": "none"}
     cells = report.get("cells") or []
-    groups: dict[str, tuple[Mapping[str, Any], list[Mapping[str, Any]]]] = {}
-    for cell in cells or [None]:
-        table = (cell or {}).get("variability") or suite_wide
-        members = groups.setdefault(_variability_key(table), (table, []))[1]
-        if cell is not None:
-            members.append(cell)
-    if len(groups) == 1:
-        words = _variability_words(next(iter(groups.values()))[0])
+    groups: dict[Variability, list[Mapping[str, Any]]] = {}
+    for cell in cells:
+        groups.setdefault(_variability(cell.get("variability") or suite_wide), []).append(cell)
+    if len(groups) <= 1:
+        (only,) = groups or [_variability(suite_wide)]
+        words = _variability_words(only)
         return None if words is None else f"{_VARIABILITY_PREFIX}{words}{_VARIABILITY_SUFFIX}"
-    keys_of_agent: dict[str, set[str]] = {}
-    for key, (_, members) in groups.items():
+    settings_of_agent: dict[str, set[Variability]] = {}
+    for setting, members in groups.items():
         for cell in members:
-            keys_of_agent.setdefault(cell["agent"], set()).add(key)
+            settings_of_agent.setdefault(cell["agent"], set()).add(setting)
     parts = []
-    for key in sorted(groups, key=lambda k: k == "none"):  # the active ones first
-        table, members = groups[key]
+    for setting in sorted(groups, key=lambda v: not v.active):  # the active ones first
         names: list[str] = []
-        for cell in members:
-            name = cell["agent"] if len(keys_of_agent[cell["agent"]]) == 1 else cell["agent_label"]
+        for cell in groups[setting]:
+            name = cell["agent"] if len(settings_of_agent[cell["agent"]]) == 1 else cell["agent_label"]
             if name not in names:
                 names.append(name)
-        parts.append(f"{_variability_words(table) or 'none'} for {', '.join(names)}")
+        parts.append(f"{_variability_words(setting) or 'none'} for {', '.join(names)}")
     return f"{_VARIABILITY_PREFIX}{'; '.join(parts)}{_VARIABILITY_SUFFIX}"
 
 
-def _variability_key(table: Mapping[str, Any]) -> str:
-    """Identical variabilities have one key (``none`` whatever else the table holds)."""
+def _variability(table: Mapping[str, Any]) -> Variability:
+    """A stored ``variability`` table as the setting it names (equal settings compare equal)."""
     if table.get("kind", "none") == "none":
-        return "none"
-    return json.dumps({k: v for k, v in table.items() if v is not None}, sort_keys=True)
+        return NO_VARIABILITY
+    return Variability(table["kind"], table.get("std"), table.get("scale"))
 
 
 _VARIABILITY_PREFIX = "trial-to-trial variability: "
 _VARIABILITY_SUFFIX = ", seeded per rollout (evaluation only, never training)."
 
 
-def _variability_words(table: Mapping[str, Any]) -> str | None:
-    """A variability table in words; ``None`` for ``none``."""
-    kind = table.get("kind", "none")
-    if kind == "none":
+def _variability_words(setting: Variability) -> str | None:
+    """A variability setting in words; ``None`` for ``none``."""
+    if not setting.active:
         return None
     return {
-        "motor_noise": f"motor noise on the applied action, std {table.get('std')} of the action half-range",
-        "policy_sampling": f"the policy's own action sampling, std × {table.get('scale')}",
-        "start_spread": f"start-state spread × {table.get('scale')} of the agent's reset noise",
-    }.get(kind, str(kind))
+        "motor_noise": f"motor noise on the applied action, std {setting.std} of the action half-range",
+        "policy_sampling": f"the policy's own action sampling, std × {setting.scale}",
+        "start_spread": f"start-state spread × {setting.scale} of the agent's reset noise",
+    }[setting.kind]
 
 
 def github_anchor(heading: str, seen: dict[str, int]) -> str:
