@@ -89,8 +89,9 @@ def _differences(got: dict, want: dict, legacy: bool) -> list[tuple]:
 def _assert_same_numbers(suite: str, out, only=None) -> None:
     """The smoke run in ``out`` computes the golden numbers (see :mod:`golden_sets` for the machine kinds).
 
-    ``only``: a predicate on a legacy cell id; the run in ``out`` then needs to hold only those cells (e.g.
-    the controllers of a run with ``--algo pd``), and only they are compared.
+    ``only``: a predicate on a legacy golden cell (its checkpoints, metrics, status); the run in ``out``
+    then needs to hold only those cells (e.g. the controllers of a run with ``--algo pd``), and only they
+    are compared.
 
     On every machine: each golden cell done with the golden checkpoint schedule, every number of a
     controller (no training: the same on every CPU) as in the legacy set, and every number of a checkpoint
@@ -99,7 +100,7 @@ def _assert_same_numbers(suite: str, out, only=None) -> None:
     one of the recorded sets, or the test is skipped, naming the kind and how to record it (a trained
     number cannot tell a moved number from another kind's arithmetic).
     """
-    legacy = {k: v for k, v in legacy_sets()[suite].items() if only is None or only(k)}
+    legacy = {k: v for k, v in legacy_sets()[suite].items() if only is None or only(v)}
     assert legacy, f"no golden cell of {suite} is selected"
     store = Store.open(out)
     try:
@@ -159,22 +160,23 @@ def _moved(store, tmp_path, cell_id: str, step: int, metric: str, factor: float)
     return copy
 
 
-def _is_pd(cell_id: str) -> bool:
-    return "-pd-s" in cell_id
+def _is_controller(golden_cell: dict) -> bool:
+    """A golden cell without training: one checkpoint, at step 0 (as ``checkpoint_schedule`` says above)."""
+    return [c["step"] for c in golden_cell["checkpoints"]] == [0]
 
 
 def test_the_pd_controllers_reproduce_the_golden_numbers_on_every_machine_kind(arm_pd_controllers):
     """The arm suite's smoke run with ``--algo pd`` (6 cells, a few seconds): a controller computes the
     same numbers on every CPU, so this default test holds them exactly wherever it runs; the SAC cells'
     golden numbers (which need a minute of training on two cores) are the slow test below."""
-    _assert_same_numbers("arm_pd", arm_pd_controllers, only=_is_pd)
+    _assert_same_numbers("arm_pd", arm_pd_controllers, only=_is_controller)
 
 
 def test_a_moved_controller_number_fails_on_every_machine_kind(arm_pd_controllers, tmp_path):
     cell = "Arm3D-7dof-circle-pd-s1-01e2c8b1d3"
     moved = _moved(arm_pd_controllers, tmp_path, cell, 0, "energy", 1 + 1e-5)  # a few ulps more than SAME_REL
     with pytest.raises(AssertionError, match=cell):
-        _assert_same_numbers("arm_pd", moved, only=_is_pd)
+        _assert_same_numbers("arm_pd", moved, only=_is_controller)
 
 
 @pytest.mark.slow
