@@ -8,8 +8,12 @@ regressions::
     python reports/claims.py sweep STORE --param dof                 # SEA, FSA, performance along a sweep
     python reports/claims.py controller STORE --controller pd       # a controller vs a trained algorithm
     python reports/claims.py algorithms STORE --a sac --b td3       # two algorithms, agent by agent
-    python reports/claims.py gait STORE                             # gait modes, speeds, springs (ch. 4)
+    python reports/claims.py gait STORE [--with OTHER ...]          # gait modes, speeds, springs (ch. 4)
     python reports/claims.py protocols STORE --against OTHER        # the same models, two evaluations
+
+``--with OTHER`` (repeatable) adds the finished cells of other stores of the same suite, profile and
+settings, e.g. the slices of one study run as separate stores (``--only``): the gait claims of 5 m/s
+read with those of 3 m/s, the spring presets with the default one.
 
 Means and sds are over seeds (sd with ddof 1); every p-value is two-sided; n is the number of seeds per
 group. Flagged checkpoints are reported as counts (the degenerate ones apart), never dropped here (the
@@ -64,6 +68,39 @@ def load_report(store: str) -> dict[str, Any]:
     if done.returncode != 0:
         sys.exit(f"claims.py: `synbench report {store}` failed (exit {done.returncode}):\n{done.stderr}")
     return json.loads(done.stdout)
+
+
+SLICE_KEYS = ("cells", "agents")
+"""The suite keys that may differ between slices of one study (``--only`` selects cells and agents)."""
+
+
+def merge_reports(
+    report: Mapping[str, Any], others: Sequence[tuple[str, Mapping[str, Any]]]
+) -> dict[str, Any]:
+    """``report`` with the cells of ``others`` (``(store, report)`` pairs) added: slices of one study.
+
+    Every other store must hold the same suite (name, profile, seeds, training, evaluation, algorithms:
+    every key but the selected cells and agents) and none of ``report``'s cells; otherwise exits naming
+    the store and the first key that differs.
+    """
+    mine = {k: v for k, v in report["suite"].items() if k not in SLICE_KEYS}
+    merged = dict(report)
+    cells = list(report["cells"])
+    for store, other in others:
+        theirs = {k: v for k, v in other["suite"].items() if k not in SLICE_KEYS}
+        differ = sorted(k for k in mine.keys() | theirs.keys() if mine.get(k) != theirs.get(k))
+        if differ:
+            sys.exit(
+                f"claims.py: --with {store}: its suite differs from the first store's in '{differ[0]}'; "
+                "--with joins slices of one suite and profile (the same command with another --only)"
+            )
+        ids = {c["id"] for c in cells if "id" in c}
+        both = [c["id"] for c in other["cells"] if c.get("id") in ids]
+        if both:
+            sys.exit(f"claims.py: --with {store}: cell {both[0]} is in an earlier store too; give each once")
+        cells += other["cells"]
+    merged["cells"] = cells
+    return merged
 
 
 def finished(report: Mapping[str, Any]) -> list[Mapping[str, Any]]:
@@ -259,9 +296,7 @@ def protocols_claims(report: Mapping[str, Any], against: Mapping[str, Any]) -> d
             entry[side] = _run_values(cells) | flag_counts(cells)
         entry["paired"] = {}
         for metric in PROTOCOL_METRICS:
-            pairs = [
-                (mine[k]["run_metrics"].get(metric), theirs[k]["run_metrics"].get(metric)) for k in keys
-            ]
+            pairs = [(mine[k]["run_metrics"].get(metric), theirs[k]["run_metrics"].get(metric)) for k in keys]
             pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
             if len(pairs) < 2:
                 continue
@@ -506,6 +541,14 @@ def parser() -> argparse.ArgumentParser:
     gait.add_argument("--speeds", type=float, nargs="+", default=[3.0, 5.0], help="gallop vs trot speeds")
     gait.add_argument("--spring-speed", type=float, default=3.0, help="target speed of the spring presets")
     gait.add_argument("--fraction", type=_fraction, default=0.9, help="convergence: share of the final value")
+    gait.add_argument(
+        "--with",
+        dest="with_stores",
+        action="append",
+        default=[],
+        metavar="OTHER",
+        help="another store of the same suite and profile whose cells join (a slice of the study)",
+    )
     protocols = sub.add_parser("protocols", help="the same trained models under two evaluation protocols")
     protocols.add_argument("store")
     protocols.add_argument("--against", required=True, help="the other store (e.g. synbench evaluate of it)")
@@ -519,7 +562,9 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
     elif args.kind == "controller":
         claims = controller_claims(report, args.controller)
     elif args.kind == "gait":
+        report = merge_reports(report, [(s, load_report(s)) for s in args.with_stores])
         claims = gait_claims(report, args.mode_speed, args.speeds, args.spring_speed, args.fraction)
+        claims["stores"] = 1 + len(args.with_stores)
     elif args.kind == "protocols":
         return protocols_claims(report, load_report(args.against))
     else:

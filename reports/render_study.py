@@ -43,6 +43,8 @@ class Study:
     run_args: tuple[str, ...]
     claims_args: tuple[str, ...]
     run_options: tuple[str, ...] = ("--workers", "2", "--keep-models", "all")
+    claims_with: tuple[str, ...] = ()
+    """Other studies (slices of the same suite) whose stores join this one's in ``claims.py --with``."""
 
 
 STUDIES: dict[str, Study] = {
@@ -97,17 +99,20 @@ STUDIES: dict[str, Study] = {
         ("--profile", "quick", "--only", "target_speed=3.0", "--only", "spring=default"),
         ("gait",),
     ),
+    # their claims read gait-modes' cells too: gallop vs trot at 3 and 5 m/s; the min, default, max springs
     "gait-speed5": Study(
         "Gallop vs trot at 5 m/s, default springs (SAC, thesis Fig. 4.9)",
         "suites/gait.toml",
         ("--profile", "quick", "--only", "target_speed=5.0"),
         ("gait",),
+        claims_with=("gait-modes",),
     ),
     "gait-springs": Study(
         "Gallop at 3 m/s with the minimum and maximum spring presets (SAC, thesis Figs. 4.11, 4.12)",
         "suites/gait.toml",
         ("--profile", "quick", "--only", "spring=min,max"),
         ("gait",),
+        claims_with=("gait-modes",),
     ),
 }
 """Every curated study by directory name, with the arguments its run used."""
@@ -118,10 +123,14 @@ def run_command(study: Study, store: str = "<dir>") -> str:
     return " ".join(["synbench", "run", study.suite, *study.run_args, *study.run_options, "--out", store])
 
 
-def claims_command(study: Study, store: str = "<dir>") -> str:
-    """The ``claims.py`` command that writes the study's ``claims.json``."""
+def claims_command(study: Study, store: str = "<dir>", others: Sequence[str] | None = None) -> str:
+    """The ``claims.py`` command that writes the study's ``claims.json``.
+
+    ``others``: the stores of ``study.claims_with``, in that order (default ``<NAME dir>`` each).
+    """
     kind, *rest = study.claims_args
-    return " ".join(["python", "reports/claims.py", kind, store, *rest])
+    joined = others if others is not None else [f"<{name} dir>" for name in study.claims_with]
+    return " ".join(["python", "reports/claims.py", kind, store, *rest, *(f"--with {o}" for o in joined)])
 
 
 # ------------------------------------------------------------------------------------ the run's log
@@ -313,6 +322,13 @@ def readme(
         f"{schedule} checkpoints, {evaluation.get('rollouts')} rollouts × {evaluation.get('steps')} steps "
         "per checkpoint.",
     ]
+    if study.claims_with:
+        lines.append(
+            "- `claims.json` also reads the cells of "
+            + ", ".join(f"[{other}](../{other}/)" for other in study.claims_with)
+            + " (`--with`, the same suite and profile), so its comparisons span both stores; the reports "
+            "and the scale above are this store's alone."
+        )
     if timing is not None:
         share = f"; the run got {timing.cpu_percent:.0f} % of a core on average" if timing.cpu_percent else ""
         lines.append(
@@ -365,10 +381,26 @@ def _suite_name(study: Study) -> str:
 
 
 def render(
-    name: str, store: Path, out: Path, log: Path | None, queue_log: Path | None, commit: str
+    name: str,
+    store: Path,
+    out: Path,
+    log: Path | None,
+    queue_log: Path | None,
+    commit: str,
+    others: Sequence[Path] = (),
 ) -> list[Path]:
-    """Write the study's five files into ``out``; the paths written."""
+    """Write the study's five files into ``out``; the paths written.
+
+    ``others``: the results directories of ``STUDIES[name].claims_with``, in that order (their cells join
+    the claims, not the reports).
+    """
     study = STUDIES[name]
+    if len(others) != len(study.claims_with):
+        sys.exit(
+            f"render_study.py: study {name}'s claims read the stores of "
+            f"{list(study.claims_with) or 'no other study'}: give {len(study.claims_with)} --with DIR "
+            f"(got {len(others)})"
+        )
     out.mkdir(parents=True, exist_ok=True)
     synbench = [sys.executable, "-m", "synbench"]
     report = json.loads(_run([*synbench, "report", str(store), "--format", "json"]).stdout)
@@ -390,7 +422,8 @@ def render(
     (out / "suite.toml").write_text(suite_text, encoding="utf-8")
     kind, *rest = study.claims_args
     claims = _claims_module()  # `python reports/claims.py KIND STORE ...`, on the report loaded above
-    arguments = claims.parser().parse_args([kind, str(store), *rest])
+    joined = [arg for other in others for arg in ("--with", str(other))]
+    arguments = claims.parser().parse_args([kind, str(store), *rest, *joined])
     claims_text = claims.dumps(claims.claims_of(report, arguments))
     (out / "claims.json").write_text(claims_text, encoding="utf-8")
     timing = parse_time_log(log.read_text(errors="replace")) if log is not None else None
@@ -413,6 +446,15 @@ def main(argv: Sequence[str] | None = None) -> None:
     commit.add_argument("--commit", help="the commit the run used")
     commit.add_argument("--commit-file", type=Path, help="a file holding that commit")
     parser.add_argument("--out", type=Path, help="the study directory (default reports/STUDY)")
+    parser.add_argument(
+        "--with",
+        dest="with_stores",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="the results directory of each study the claims also read (--list names them), in order",
+    )
     args = parser.parse_args(argv)
     if args.list:
         for name, study in STUDIES.items():
@@ -429,7 +471,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         )
     try:
         written = render(
-            args.study, args.store, args.out or REPO / "reports" / args.study, args.log, args.queue_log, sha
+            args.study,
+            args.store,
+            args.out or REPO / "reports" / args.study,
+            args.log,
+            args.queue_log,
+            sha,
+            args.with_stores,
         )
     except ValueError as exc:
         sys.exit(f"render_study.py: {args.log}: {exc}")

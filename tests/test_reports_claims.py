@@ -318,6 +318,38 @@ def test_spring_presets_are_ordered_by_spring_effect_and_ranked(claims, gait_rep
     assert springs["tests"]["min_vs_max"]["energy_index"]["p"] == pytest.approx(welch.pvalue)
 
 
+def _slice(suite, keys):
+    """The cells of GAIT's ``keys`` as one store's report of ``suite``, with cell ids."""
+    cells = [
+        _gait_cell(gait, speed, spring, seed, *GAIT[(gait, speed, spring)][seed])
+        | {"id": f"{gait}-{speed:g}-{spring}-s{seed}"}
+        for gait, speed, spring in keys
+        for seed in range(len(GAIT[(gait, speed, spring)]))
+    ]
+    return {"suite": suite, "cells": cells}
+
+
+GAIT_SUITE = {"suite": {"name": "gait"}, "profile": "quick", "training": {"steps": 50_000}, "cells": []}
+
+
+def test_slices_of_one_study_joined_with_with_give_the_claims_of_one_store(claims, gait_report):
+    modes = [k for k in GAIT if k[1] == 3.0 and k[2] == "default"]
+    rest = [k for k in GAIT if k not in modes]
+    first = _slice(GAIT_SUITE | {"agents": ["the modes"], "cells": ["a"]}, modes)
+    second = _slice(GAIT_SUITE | {"agents": ["the rest"], "cells": ["b"]}, rest)
+    joined = claims.merge_reports(first, [("second", second)])
+    assert len(joined["cells"]) == len(first["cells"]) + len(second["cells"])
+    whole, parts = claims.gait_claims(gait_report), claims.gait_claims(joined)
+    assert parts["springs"] == whole["springs"] and parts["speeds"] == whole["speeds"]
+    assert claims.gait_claims(first)["springs"]["order"] == ["default"]  # a slice alone: one preset
+    # another suite's store, or the same cell twice, is refused, naming the store and the key
+    other = _slice(GAIT_SUITE | {"training": {"steps": 100_000}}, rest)
+    with pytest.raises(SystemExit, match=r"--with other: its suite differs .* in 'training'"):
+        claims.merge_reports(first, [("other", other)])
+    with pytest.raises(SystemExit, match="--with again: cell free-3-default-s0 is in an earlier store"):
+        claims.merge_reports(first, [("again", first)])
+
+
 def test_gait_claims_need_a_gait_store_and_a_valid_fraction(claims, capsys):
     with pytest.raises(SystemExit, match="no finished cell with a 'gait' parameter"):
         claims.gait_claims({"cells": [_cell("HC", "sac", 0, {}, {}, [])]})

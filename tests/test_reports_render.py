@@ -122,6 +122,20 @@ def test_every_studys_command_selects_cells_its_claims_can_use(render, name):
         assert all("gait" in dict(c.agent_params) for c in plan.cells)
 
 
+def test_a_studys_claims_join_only_slices_of_its_own_suite_and_profile(render, tmp_path):
+    for name, study in render.STUDIES.items():
+        for other in study.claims_with:
+            assert other in render.STUDIES and other != name, name
+            joined = render.STUDIES[other]
+            assert (joined.suite, _options(joined.run_args)[0]) == (study.suite, _options(study.run_args)[0])
+            assert f"--with <{other} dir>" in render.claims_command(study)
+    speed5 = render.STUDIES["gait-speed5"]
+    assert render.claims_command(speed5, "S5", ["SM"]) == "python reports/claims.py gait S5 --with SM"
+    with pytest.raises(SystemExit, match=r"read the stores of \['gait-modes'\]: give 1 --with DIR \(got 0\)"):
+        render.render("gait-speed5", tmp_path / "store", tmp_path / "out", None, None, "abc1234")
+    assert not (tmp_path / "out").exists()
+
+
 def test_every_studys_directory_and_this_script_are_tracked_not_ignored(render):
     paths = ["reports/render_study.py", *(f"reports/{name}/README.md" for name in render.STUDIES)]
     found = subprocess.run(["git", "check-ignore", *paths], cwd=REPO, capture_output=True, text=True)
