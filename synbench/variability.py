@@ -71,15 +71,25 @@ class Variability:
         """Whether the rollouts are perturbed at all (any kind but ``none``)."""
         return self.kind != "none"
 
-    def describe(self) -> str:
-        """One line for reports and provenance, e.g. ``"motor noise, std 0.05 of the action half-range"``."""
+    def words(self) -> str:
+        """The setting in words; ``"none"`` for the default.
+
+        E.g. ``"motor noise on the applied action, std 0.05 of the action half-range"``. Every report's and
+        ``synbench validate``'s wording of a variability comes from here (or :meth:`describe`).
+        """
         if self.kind == "motor_noise":
-            return f"motor noise, std {self.std:g} of the action half-range, seeded per rollout"
+            return f"motor noise on the applied action, std {self.std:g} of the action half-range"
         if self.kind == "policy_sampling":
-            return f"the policy's own sampling, std × {self.scale:g}, seeded per rollout"
+            return f"the policy's own action sampling, std × {self.scale:g}"
         if self.kind == "start_spread":
             return f"start-state spread × {self.scale:g} of the agent's reset noise"
-        return "none (deterministic actions from seeded start states)"
+        return "none"
+
+    def describe(self) -> str:
+        """One line for reports and provenance: :meth:`words` and how the draws are seeded."""
+        if not self.active:
+            return "none (deterministic actions from seeded start states)"
+        return f"{self.words()}, seeded per rollout"
 
     def as_dict(self) -> dict[str, Any]:
         """The setting as the suite writes it (only the keys of its kind)."""

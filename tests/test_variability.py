@@ -272,7 +272,8 @@ def test_validate_and_the_reports_name_the_agents_of_each_variability():
     suite = parse_suite(_two_agents(own={"variability": noise}), "v.toml")
     notes = _variability_notes(expand_cells(suite, create_plugin_manager()), NO_VARIABILITY)
     assert notes == [
-        "trial-to-trial variability: motor noise, std 0.02 of the action half-range, seeded per rollout, "
+        "trial-to-trial variability: motor noise on the applied action, std 0.02 of the action half-range, "
+        "seeded per rollout, "
         "for arm2d(dof=4) (evaluation only)",
         "trial-to-trial variability: none (deterministic actions from seeded start states), for HC "
         "(evaluation only)",
@@ -301,6 +302,25 @@ def test_validate_and_the_reports_name_the_agents_of_each_variability():
         f"for {cells[0]['agent_label']}; none for arm2d(dof=8), halfcheetah, seeded per rollout (evaluation "
         "only, never training)."
     )
+
+
+@pytest.mark.parametrize(
+    "setting",
+    [
+        Variability("motor_noise", std=0.05),
+        Variability("policy_sampling", scale=2.0),
+        Variability("start_spread", scale=3.0),
+    ],
+)
+def test_the_reports_and_validate_word_a_variability_as_the_core_does(setting):
+    from synbench_reports.tables import variability_note
+
+    report = {"suite": {"evaluation": {"variability": setting.as_dict()}}, "cells": []}
+    note = variability_note(report)
+    words = f"{setting.words()}, seeded per rollout"
+    assert note == f"trial-to-trial variability: {words} (evaluation only, never training)."
+    assert setting.describe() == f"{setting.words()}, seeded per rollout"
+    assert f"{setting.scale or setting.std:g}" in setting.words() and NO_VARIABILITY.words() == "none"
 
 
 @pytest.mark.parametrize(

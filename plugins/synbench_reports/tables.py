@@ -277,8 +277,7 @@ def variability_note(report: Mapping[str, Any]) -> str | None:
         groups.setdefault(_variability(cell.get("variability") or suite_wide), []).append(cell)
     if len(groups) <= 1:
         (only,) = groups or [_variability(suite_wide)]
-        words = _variability_words(only)
-        return None if words is None else f"{_VARIABILITY_PREFIX}{words}{_VARIABILITY_SUFFIX}"
+        return f"{_VARIABILITY_PREFIX}{only.words()}{_VARIABILITY_SUFFIX}" if only.active else None
     settings_of_agent: dict[str, set[Variability]] = {}
     for setting, members in groups.items():
         for cell in members:
@@ -290,7 +289,7 @@ def variability_note(report: Mapping[str, Any]) -> str | None:
             name = cell["agent"] if len(settings_of_agent[cell["agent"]]) == 1 else cell["agent_label"]
             if name not in names:
                 names.append(name)
-        parts.append(f"{_variability_words(setting) or 'none'} for {', '.join(names)}")
+        parts.append(f"{setting.words()} for {', '.join(names)}")
     return f"{_VARIABILITY_PREFIX}{'; '.join(parts)}{_VARIABILITY_SUFFIX}"
 
 
@@ -303,17 +302,6 @@ def _variability(table: Mapping[str, Any]) -> Variability:
 
 _VARIABILITY_PREFIX = "trial-to-trial variability: "
 _VARIABILITY_SUFFIX = ", seeded per rollout (evaluation only, never training)."
-
-
-def _variability_words(setting: Variability) -> str | None:
-    """A variability setting in words; ``None`` for ``none``."""
-    if not setting.active:
-        return None
-    return {
-        "motor_noise": f"motor noise on the applied action, std {setting.std} of the action half-range",
-        "policy_sampling": f"the policy's own action sampling, std × {setting.scale}",
-        "start_spread": f"start-state spread × {setting.scale} of the agent's reset noise",
-    }[setting.kind]
 
 
 def github_anchor(heading: str, seen: dict[str, int]) -> str:
