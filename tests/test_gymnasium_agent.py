@@ -167,3 +167,24 @@ def test_an_env_without_dt_needs_it_given():
     with pytest.raises(InvalidParameterError, match="does not say how long one step is"):
         agent().info({"id": "MountainCarContinuous-v0"})
     assert agent().info({"id": "MountainCarContinuous-v0", "dt": 1.0}).dt == 1.0
+
+
+def test_mujocos_warnings_become_python_warnings_not_a_log_file_in_the_working_directory(
+    tmp_path, monkeypatch
+):
+    import mujoco
+    from synbench_gymnasium.agent import MuJoCoWarning
+
+    if int(mujoco.__version__.split(".")[0]) < 4:
+        pytest.skip(
+            f"MuJoCo {mujoco.__version__}: this test's trigger is MuJoCo 4's settotalmass deprecation"
+        )
+    monkeypatch.chdir(tmp_path)
+    before = mujoco.get_mju_user_warning()
+    # Gymnasium's HalfCheetah XML uses the compiler attribute settotalmass, which MuJoCo 4 deprecates
+    with pytest.warns(
+        MuJoCoWarning, match="agent 'gymnasium', env 'HalfCheetah-v5' was made: .*settotalmass"
+    ):
+        agent().make_env({"id": "HalfCheetah-v5"}).close()
+    assert list(tmp_path.iterdir()) == []  # MuJoCo's own handler appends to ./MUJOCO_LOG.TXT
+    assert mujoco.get_mju_user_warning() is before

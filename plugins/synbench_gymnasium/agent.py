@@ -20,10 +20,12 @@ when an env is described or made.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import difflib
 import json
-from collections.abc import Mapping
+import warnings
+from collections.abc import Iterator, Mapping
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -216,7 +218,8 @@ class GymnasiumAgent:
         env_id, kwargs = params["id"], {**params["kwargs"], **(extra or {})}
         owner = f"agent '{self.name}'"
         try:
-            env = gymnasium.make(env_id, **kwargs)
+            with mujoco_warnings_as_python(f"{owner}, env '{env_id}'"):
+                env = gymnasium.make(env_id, **kwargs)
         except (
             error.NameNotFound,
             error.NamespaceNotFound,
@@ -260,6 +263,35 @@ class GymnasiumAgent:
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name!r}>"
+
+
+class MuJoCoWarning(UserWarning):
+    """A warning MuJoCo gave while a Gymnasium env was made (e.g. a deprecated attribute in its XML)."""
+
+
+@contextlib.contextmanager
+def mujoco_warnings_as_python(source: str) -> Iterator[None]:
+    """Turn MuJoCo's warnings inside the block into Python :class:`MuJoCoWarning` s naming ``source``.
+
+    MuJoCo's own handler prints each warning and appends it to ``MUJOCO_LOG.TXT`` in the working
+    directory, so describing an env (``synbench agents``) wrote a file wherever it was called; a Python
+    warning is shown once per message and filtered like any other (``-W``, ``PYTHONWARNINGS``). The
+    previous handler is restored afterwards. Without mujoco installed (a non-MuJoCo env), nothing changes.
+    """
+    try:
+        import mujoco
+    except ImportError:
+        yield
+        return
+    given: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(given.append)
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        for text in dict.fromkeys(given):
+            warnings.warn(f"MuJoCo, while {source} was made: {text}", MuJoCoWarning, stacklevel=3)
 
 
 def _first_line(exc: BaseException) -> str:
