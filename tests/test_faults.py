@@ -184,8 +184,10 @@ def test_killing_the_parent_stops_every_worker_and_a_resume_equals_an_uninterrup
     if sig != signal.SIGKILL:
         assert "re-run the same command to resume" in stderr and "Traceback" not in stderr
     gate.unlink()  # a surviving worker would now go on and write its remaining checkpoints
-    time.sleep(5)
-    assert _group_alive(process.pid) == [], "workers outlived their parent"
+    deadline = time.monotonic() + 60  # workers die with the parent (PR_SET_PDEATHSIG): milliseconds here
+    while _group_alive(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _group_alive(process.pid) == [], "workers outlived their parent by a minute"
     assert _stored_checkpoints(out) == before, "something was written after the parent died"
 
     resumed = run_cli("run", str(suite), "--out", str(out), "--workers", "2", "--quiet", env=env)
