@@ -99,10 +99,36 @@ def settle_step(steps: np.ndarray, values: np.ndarray, fraction: float) -> float
         return None
     way = 1.0 if values[-1] > values[0] else -1.0
     threshold = values[-1] - (1.0 - fraction) * abs(values[-1]) * way
+    return steps_kept_past(steps, values, float(threshold), way)
+
+
+def steps_kept_past(
+    steps: np.ndarray, values: np.ndarray, threshold: float, way: float = 1.0
+) -> float | None:
+    """The env steps from which a series stays past ``threshold``: :func:`settle_step`'s rule, any level.
+
+    ``way`` = +1: past means ``v ≥ threshold`` (a distance), −1: ``v ≤ threshold`` (an error). i is the
+    first checkpoint from which every later one is past it; the crossing between checkpoints i − 1 and
+    i is interpolated linearly; ``steps[0]`` when the whole series is past it. A fixed level shared by
+    several runs (e.g. 90 % of the weakest group's final distance) compares how soon each gets there
+    even when none has converged to its own final value yet.
+
+    Args:
+        steps: env steps of the checkpoints, (C,), increasing.
+        values: the metric at those checkpoints, (C,), finite.
+        threshold: the level, in the metric's unit.
+        way: +1.0 or −1.0, the side of ``threshold`` that counts as past it.
+
+    Returns:
+        The env steps (a float) in [steps[0], steps[-1]], or ``None`` when the last checkpoint is not
+        past the level (the run does not keep it within its budget) or there are no checkpoints.
+    """
+    if values.size == 0 or way * (values[-1] - threshold) < 0:
+        return None
     short = np.flatnonzero(way * (values - threshold) < 0)  # checkpoints not yet past the threshold
     if short.size == 0:
         return float(steps[0])
-    i = int(short[-1]) + 1  # <= C - 1: the last value is past its own threshold
+    i = int(short[-1]) + 1  # <= C - 1: the last value is past the threshold
     share = (threshold - values[i - 1]) / (values[i] - values[i - 1])
     return float(steps[i - 1] + share * (steps[i] - steps[i - 1]))
 

@@ -11,7 +11,14 @@ from conftest import run_cli
 
 from synbench import RunLevel
 from synbench.errors import PluginError
-from synbench.metric_table import REDUCTIONS, SeriesPoint, build_metric_table, reduction, run_level_values
+from synbench.metric_table import (
+    REDUCTIONS,
+    SeriesPoint,
+    build_metric_table,
+    reduction,
+    run_level_values,
+    steps_kept_past,
+)
 from synbench.plugins import create_plugin_manager
 
 
@@ -95,6 +102,27 @@ def test_settle_discriminates_and_is_undefined_without_a_change():
     assert reduction("settle:1")(TEN, slow) == 50.0
     assert reduction("settle:0.9")(TEN, np.full(5, 3.0)) is None  # did not move: nothing to converge to
     assert reduction("settle:0.9")(np.array([0.0]), np.array([1.0])) is None  # one checkpoint (PD)
+
+
+def test_a_fixed_level_tells_two_runs_apart_that_are_both_still_rising():
+    # neither has converged (each reaches 90 % of its own final value only at the last checkpoint), so
+    # settle reads them alike; a level both keep, 20 m, says which got there first
+    slow = np.array([0.0, 5.0, 10.0, 20.0, 30.0])
+    fast = np.array([0.0, 30.0, 45.0, 60.0, 80.0])
+    assert reduction("settle:0.9")(TEN, slow) > 40.0 and reduction("settle:0.9")(TEN, fast) > 40.0
+    assert steps_kept_past(TEN, slow, 20.0) == 40.0
+    assert steps_kept_past(TEN, fast, 20.0) == pytest.approx(10.0 + 10.0 * 20.0 / 30.0)
+    assert steps_kept_past(TEN, slow, 31.0) is None  # not kept (not even reached) within the budget
+    # the spike to 25 @ 20 falls back: kept from the crossing between 5 @ 30 and 22 @ 40
+    assert steps_kept_past(TEN, np.array([0.0, 25.0, 5.0, 22.0, 30.0]), 20.0) == pytest.approx(
+        30.0 + 10.0 * 15.0 / 17.0
+    )
+    # an error (lower is better) kept below 0.1: between 0.2 @ 20 and 0.05 @ 30
+    error = np.array([0.5, 0.2, 0.05, 0.08, 0.04])
+    assert steps_kept_past(TEN, error, 0.1, way=-1.0) == pytest.approx(20.0 + 10.0 * 0.1 / 0.15)
+    # settle:F is this rule at F of the run's own final value
+    values = np.array([0.0, 50.0, 95.0, 92.0, 100.0])
+    assert reduction("settle:0.9")(TEN, values) == steps_kept_past(TEN, values, 90.0)
 
 
 def test_convergence_steps_is_a_leaderboard_column_of_every_task_with_its_own_direction():
