@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from scipy import stats as scipy_stats
 
-from synbench.metric_table import reduction
+from synbench.metric_table import reduction, steps_kept_past
 from synbench.metrics.stats import compare, summary
 
 FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
@@ -338,15 +338,70 @@ def convergence_steps(cell: Mapping[str, Any], fraction: float = 0.9) -> float |
     ``convergence_steps`` of docs/metrics.md §4.1), so a store written before that metric existed gives
     the same number as one that has it.
     """
+    steps, values = _performance_series(cell)
+    if steps.size < 2:
+        return None
+    return reduction(f"settle:{fraction:g}")(steps, values)
+
+
+def _performance_series(cell: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The cell's (steps (C,), performance (C,)) over its checkpoints with a finite performance."""
     series = [
         (cp["step"], cp["metrics"].get("performance"))
         for cp in cell["checkpoints"]
         if cp["metrics"].get("performance") is not None and np.isfinite(cp["metrics"]["performance"])
     ]
-    if len(series) < 2:
-        return None
+    if not series:
+        return np.zeros(0), np.zeros(0)
     steps, values = (np.array(column, dtype=float) for column in zip(*series, strict=True))
-    return reduction(f"settle:{fraction:g}")(steps, values)
+    return steps, values
+
+
+def level_steps(
+    groups: Mapping[str, Sequence[Mapping[str, Any]]], fraction: float
+) -> tuple[dict[str, Any] | None, dict[str, list[float | None]]]:
+    """Steps to a level every group reaches: a convergence that tells runs apart that are still rising.
+
+    The level is ``fraction`` of the weakest group's mean final distance (the group with the lowest mean
+    run-level ``performance``); each cell's value is the env steps from which it keeps that level
+    (:func:`synbench.metric_table.steps_kept_past`, :func:`convergence_steps`'s rule). A cell that does
+    not keep it by its last checkpoint is *censored* at that checkpoint's step (a lower bound of its
+    time, so a slow group looks, if anything, faster than it is). Returns the level's description
+    (``None`` when no group has a positive mean final distance) and each group's values.
+    """
+    finals = {
+        name: float(np.mean(values))
+        for name, members in groups.items()
+        if (
+            values := [
+                c["run_metrics"]["performance"]
+                for c in members
+                if _finite(c["run_metrics"].get("performance"))
+            ]
+        )
+    }
+    if not finals or min(finals.values()) <= 0:
+        return None, {}
+    weakest = min(finals, key=finals.__getitem__)
+    level = fraction * finals[weakest]
+    values: dict[str, list[float | None]] = {}
+    censored = 0
+    for name, members in groups.items():
+        values[name] = []
+        for cell in members:
+            steps, series = _performance_series(cell)
+            if steps.size == 0:
+                values[name].append(None)
+                continue
+            kept = steps_kept_past(steps, series, level)
+            censored += kept is None
+            values[name].append(float(steps[-1]) if kept is None else kept)
+    described = {"performance": level, "fraction": fraction, "of_group": weakest, "censored": censored}
+    return described, values
+
+
+def _finite(value: Any) -> bool:
+    return value is not None and bool(np.isfinite(value))
 
 
 def _gait_value(cell: Mapping[str, Any], metric: str, fraction: float) -> float | None:
@@ -405,7 +460,10 @@ def gait_claims(
     """The gait chapter's comparisons, from the cells' gait, target speed and spring parameters.
 
     - ``modes`` (Figs. 4.3, 4.4, 4.6): no specification (``free``) vs ``gallop`` vs ``trot`` at
-      ``mode_speed`` with the default springs; every pair tested;
+      ``mode_speed`` with the default springs; every pair tested; besides each run's own convergence
+      (``convergence_steps``), ``steps_to_level``: the steps to keep ``fraction`` of the weakest mode's
+      mean final distance (``level``, :func:`level_steps`), which tells runs apart that are all still
+      rising at the end of their budget;
     - ``speeds`` (Figs. 4.9, 4.10): gallop vs trot at each of ``speeds``;
     - ``springs`` (Figs. 4.11, 4.12): gallop at ``spring_speed`` with each spring preset present, ordered
       from the least to the most joint-spring effect; the least vs the most tested, and Spearman's ρ of
@@ -433,12 +491,20 @@ def gait_claims(
         },
     }
     modes = {g: by_key.get((g, float(mode_speed), "default"), []) for g in ("free", "gallop", "trot")}
+    mode_pairs = [("gallop", "free"), ("trot", "free"), ("gallop", "trot")]
     out["modes"] = {
         "target_speed": float(mode_speed),
         "spring": "default",
         "groups": {g: _gait_group(m, fraction) for g, m in modes.items() if m},
-        "tests": _gait_tests(modes, [("gallop", "free"), ("trot", "free"), ("gallop", "trot")], fraction),
+        "tests": _gait_tests(modes, mode_pairs, fraction),
     }
+    level, at_level = level_steps({g: m for g, m in modes.items() if m}, fraction)
+    out["modes"]["level"] = level
+    for name, values in at_level.items():
+        out["modes"]["groups"][name]["steps_to_level"] = describe(values) | {"values": values}
+    for a, b in mode_pairs:
+        if f"{a}_vs_{b}" in out["modes"]["tests"]:
+            out["modes"]["tests"][f"{a}_vs_{b}"]["steps_to_level"] = welch(at_level[a], at_level[b])
     out["speeds"] = {}
     for speed in speeds:
         pair = {g: by_key.get((g, float(speed), "default"), []) for g in ("gallop", "trot")}

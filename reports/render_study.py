@@ -258,6 +258,18 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
             out.append(
                 f"| {key} | {len(group['seeds'])} | " + " | ".join(_ms(group.get(m)) for m in metrics) + " |"
             )
+        level = claims["modes"].get("level")
+        if level:
+            groups = claims["modes"]["groups"]
+            out += [
+                "",
+                f"Steps to the level {level['performance']:.3g} m ({level['fraction']:g} of the "
+                f"{level['of_group']} mode's mean final distance; {level['censored']} run(s) censored at "
+                "their last checkpoint), `modes.groups.*.steps_to_level`: "
+                + ", ".join(f"{g} {_ms(groups[g].get('steps_to_level'))}" for g in groups)
+                + ".",
+            ]
+            metrics = (*metrics, "steps_to_level")
         out += [
             "",
             "| comparison | " + " | ".join(f"p: {m}" for m in metrics) + " |",

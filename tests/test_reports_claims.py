@@ -284,6 +284,30 @@ def test_gait_convergence_is_recomputed_from_the_checkpoints_by_synbenchs_rule(c
     assert one["values"][0] == pytest.approx(20_000 + 10_000 * 30 / 40)  # 50 between 20 and 60
 
 
+def test_the_modes_are_compared_by_the_steps_to_the_weakest_modes_level(claims, gait_report):
+    modes = claims.gait_claims(gait_report)["modes"]
+    finals = {
+        g: np.mean([d[-1] for d, _, _ in GAIT[(g, 3.0, "default")]]) for g in ("free", "gallop", "trot")
+    }
+    level = 0.9 * finals["free"]  # free is the weakest mode: 100, 90, 100 m
+    assert modes["level"] == {
+        "performance": pytest.approx(level),
+        "fraction": 0.9,
+        "of_group": "free",
+        "censored": 0,
+    }
+    free = modes["groups"]["free"]["steps_to_level"]["values"]
+    gallop = modes["groups"]["gallop"]["steps_to_level"]["values"]
+    assert free[0] == pytest.approx(30_000 + 10_000 * (level - 60) / 40)  # 60 @ 30k, 100 @ 40k
+    assert gallop[0] == pytest.approx(10_000 + 10_000 * level / 95)  # 0 @ 10k, 95 @ 20k
+    welch = stats.ttest_ind(gallop, free, equal_var=False)
+    assert modes["tests"]["gallop_vs_free"]["steps_to_level"]["p"] == pytest.approx(welch.pvalue)
+    # at the whole final distance the free seed that ends at 90 m never keeps it: censored at 40k
+    whole = claims.gait_claims(gait_report, fraction=1.0)["modes"]
+    assert whole["level"]["censored"] == 2  # free s1 (90 m) and gallop s1 (96 m) end below 96.7 m
+    assert whole["groups"]["free"]["steps_to_level"]["values"][1] == 40_000.0
+
+
 def test_gallop_and_trot_are_compared_at_each_speed(claims, gait_report):
     speeds = claims.gait_claims(gait_report)["speeds"]
     assert list(speeds) == ["3", "5"]
