@@ -224,3 +224,15 @@ def test_regions_respect_the_performance_direction() -> None:
 def test_slugify_keeps_only_safe_characters() -> None:
     assert F.slugify("../Arm<b>[dof=2] ü") == "Arm_b_dof_2"
     assert F.slugify("...") == "figure"
+
+
+def test_the_stance_diagram_shows_the_last_seconds_of_the_rollout(store, monkeypatch) -> None:
+    report, root = store
+    label = "W[size=1]"
+    image = F.gait_diagram(report, label, root).axes[0].images[0]
+    assert image.get_extent() == [0.0, T * 0.05, 3.5, -0.5]  # 2 s: shorter than the span, all of it
+    whole = np.asarray(image.get_array())
+    monkeypatch.setattr(F, "GAIT_DIAGRAM_SECONDS", 0.5)  # 10 steps of 0.05 s
+    image = F.gait_diagram(report, label, root).axes[0].images[0]
+    assert image.get_extent() == pytest.approx([T * 0.05 - 0.5, T * 0.05, 3.5, -0.5])
+    assert np.array_equal(np.asarray(image.get_array()), whole[:, -10:])  # the end, not the start

@@ -452,8 +452,17 @@ def _rollout_panels(
     return out
 
 
+GAIT_DIAGRAM_SECONDS = 4.0
+"""How much of a rollout a stance diagram shows, its end: a few strides, each footfall visible (a whole
+1000-step FullCheetah rollout, 50 s, packs about 150 strides into the figure's width)."""
+
+
 def gait_diagram(report: Report, label: str, store_root: Path | None) -> Figure | None:
-    """Stance diagram of rollout 0 of the final checkpoint: one row per foot, black in contact (Fig. 4.6)."""
+    """Stance diagram of rollout 0 of the final checkpoint: one row per foot, black in contact (Fig. 4.6).
+
+    Shows its last :data:`GAIT_DIAGRAM_SECONDS` (the whole rollout when it is shorter), x in the
+    rollout's own time [s].
+    """
     panels = _rollout_panels(
         report, label, store_root, lambda b, _c: b.contacts is not None and b.contacts.size > 0
     )
@@ -465,14 +474,15 @@ def gait_diagram(report: Report, label: str, store_root: Path | None) -> Figure 
     ):
         contacts = np.asarray(batch.contacts[0], dtype=float).T > 0.5  # (C, T)
         t_end = contacts.shape[1] * batch.dt
+        shown = min(contacts.shape[1], max(1, round(GAIT_DIAGRAM_SECONDS / batch.dt)))
         ax.imshow(
-            contacts,
+            contacts[:, -shown:],
             aspect="auto",
             cmap="Greys",
             vmin=0,
             vmax=1,
             interpolation="nearest",
-            extent=(0.0, t_end, contacts.shape[0] - 0.5, -0.5),
+            extent=(t_end - shown * batch.dt, t_end, contacts.shape[0] - 0.5, -0.5),
         )
         ax.set_yticks(
             np.arange(contacts.shape[0]), [f"foot {k + 1}" for k in range(contacts.shape[0])], fontsize=8
@@ -480,8 +490,8 @@ def gait_diagram(report: Report, label: str, store_root: Path | None) -> Figure 
         ax.set_xlabel("time [s]")
         ax.set_ylabel("foot")
         ax.set_title(
-            f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}, rollout 0 "
-            "(black = in contact)",
+            f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}, rollout 0, its last "
+            f"{shown * batch.dt:.3g} s (black = in contact)",
             fontsize=9,
         )
     fig.suptitle(f"{label}: gait stance diagram", fontsize=10)
