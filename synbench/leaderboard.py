@@ -8,6 +8,7 @@ table as the store recorded it (:mod:`synbench.metric_table`), never from a list
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import warnings
@@ -137,7 +138,12 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         test: the two-sample test between algorithms (``"welch"``, ``"student"``, ``"mannwhitney"``).
     """
     run = store.latest_run()
-    definitions = run_definitions_from_dicts(run["metric_table"]["run"])
+    measure = (run["suite"].get("evaluation") or {}).get("energy_measure") or "energy"
+    definitions = with_energy_measure_unit(run_definitions_from_dicts(run["metric_table"]["run"]), measure)
+    checkpoint_metrics = [
+        {**row, "unit": unit} if (unit := _unit_over(row, measure, definitions)) else row
+        for row in run["metric_table"].get("checkpoint", [])
+    ]
     cells = store.cells(run["cells"])
     exclude = bool((run["suite"].get("evaluation") or {}).get("exclude_flagged"))
     cell_entries = []
@@ -166,11 +172,45 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         "test": test,
         "units": {d.name: d.unit for d in definitions},
         "metrics": [d.as_dict() for d in definitions],
-        "checkpoint_metrics": run["metric_table"].get("checkpoint", []),
+        "checkpoint_metrics": checkpoint_metrics,
         "tables": tables,
         "studies": build_studies(cell_entries, [d.as_dict() for d in definitions]),
         "cells": cell_entries,
     }
+
+
+PER_ENERGY = "performance_energy"
+"""The metric whose denominator is ``evaluation.energy_measure`` (docs/metrics.md §4)."""
+
+
+def with_energy_measure_unit(
+    definitions: tuple[RunMetricDefinition, ...], measure: str
+) -> tuple[RunMetricDefinition, ...]:
+    """``definitions`` with ``performance_energy``'s unit over the suite's energy measure's unit.
+
+    ``performance_energy`` divides the distance by the measure ``evaluation.energy_measure`` names; its
+    declared unit (m/J) is that of the default, ``"energy"``. With ``"energy_index"`` (Σa², ctrl²) it is
+    m/ctrl², with ``"energy_ref"`` m/(ctrl·rad): the measure's own unit from the same table, so a store
+    written before this rule reads right too.
+    """
+    return tuple(
+        dataclasses.replace(d, unit=unit) if (unit := _unit_over(d.as_dict(), measure, definitions)) else d
+        for d in definitions
+    )
+
+
+def _unit_over(
+    row: Mapping[str, Any], measure: str, definitions: tuple[RunMetricDefinition, ...]
+) -> str | None:
+    """The unit of ``row`` (a metric table entry) when it is performance_energy over ``measure``."""
+    if measure == "energy" or (row.get("name") != PER_ENERGY and row.get("source") != PER_ENERGY):
+        return None
+    denominator = next((d.unit for d in definitions if d.name == measure), None)
+    if not denominator:
+        return None
+    numerator = str(row.get("unit") or "m").split("/", 1)[0]
+    compound = any(sign in denominator for sign in "·/*")
+    return f"{numerator}/({denominator})" if compound else f"{numerator}/{denominator}"
 
 
 def _table(
