@@ -331,6 +331,63 @@ SPRING_ORDER = ("min", "less", "default", "more", "max")
 """The FullCheetah damping presets from the least to the most joint-spring effect (less damping)."""
 
 
+FOOT_PAIRS: dict[str, tuple[tuple[int, int], ...]] = {
+    "back_left_right": ((0, 2),),
+    "front_left_right": ((1, 3),),
+    "diagonals": ((0, 3), (1, 2)),
+}
+"""Pairs of FullCheetah's ``contacts`` slots (bfootL, ffootL, bfootR, ffootR) whose footfalls are compared.
+
+A gallop (as the gait suite imposes it: each right leg mirrors its left one) sets its left and right feet
+down together, r = +1 for both girdles; a trot sets the diagonal pairs down together and the two feet of
+a girdle in turn, r = +1 on the diagonals and −1 within each girdle."""
+
+
+def footfall_correlations(contacts: np.ndarray) -> dict[str, float | None]:
+    """Pearson r of the foot contacts of each of :data:`FOOT_PAIRS`, mean over rollouts and pairs.
+
+    Args:
+        contacts: (R, T, 4), 1.0 where a foot touches the floor (the ``contacts`` signal).
+
+    Returns:
+        Pair name → r, ``None`` where no rollout has both feet's contacts vary (a foot always down or up).
+    """
+    out: dict[str, float | None] = {}
+    for name, pairs in FOOT_PAIRS.items():
+        values = [
+            float(np.corrcoef(rollout[:, i], rollout[:, j])[0, 1])
+            for rollout in np.asarray(contacts, dtype=float)
+            for i, j in pairs
+            if rollout[:, i].std() > 0 and rollout[:, j].std() > 0
+        ]
+        out[name] = float(np.mean(values)) if values else None
+    return out
+
+
+def _final_footfalls(cell: Mapping[str, Any]) -> dict[str, float | None] | None:
+    """:func:`footfall_correlations` of the cell's final checkpoint's stored rollouts, if they are there."""
+    from pathlib import Path
+
+    from synbench import RolloutBatch
+
+    root = cell.get("_store")
+    relative = cell["checkpoints"][-1].get("rollout_file") if cell["checkpoints"] else None
+    if root is None or not relative:
+        return None
+    path = (Path(root) / relative).resolve()
+    if not path.is_relative_to(Path(root).resolve()) or not path.is_file():
+        return None
+    batch = RolloutBatch.load(path)
+    if batch.contacts is None or batch.contacts.shape[-1] != 4:
+        return None
+    return footfall_correlations(batch.contacts)
+
+
+def with_store(report: Mapping[str, Any], store: str) -> dict[str, Any]:
+    """``report`` whose cells say which store they are from (``_store``: its rollouts are read there)."""
+    return {**report, "cells": [{**c, "_store": store} for c in report["cells"]]}
+
+
 def convergence_steps(cell: Mapping[str, Any], fraction: float = 0.9) -> float | None:
     """The env steps from which the cell's performance stays past ``fraction`` of its final value.
 
@@ -463,7 +520,8 @@ def gait_claims(
       ``mode_speed`` with the default springs; every pair tested; besides each run's own convergence
       (``convergence_steps``), ``steps_to_level``: the steps to keep ``fraction`` of the weakest mode's
       mean final distance (``level``, :func:`level_steps`), which tells runs apart that are all still
-      rising at the end of their budget;
+      rising at the end of their budget; and, where the store's rollouts are at hand, ``footfalls``:
+      :func:`footfall_correlations` of each cell's final checkpoint (the gait diagram as numbers);
     - ``speeds`` (Figs. 4.9, 4.10): gallop vs trot at each of ``speeds``;
     - ``springs`` (Figs. 4.11, 4.12): gallop at ``spring_speed`` with each spring preset present, ordered
       from the least to the most joint-spring effect; the least vs the most tested, and Spearman's ρ of
@@ -502,6 +560,14 @@ def gait_claims(
     out["modes"]["level"] = level
     for name, values in at_level.items():
         out["modes"]["groups"][name]["steps_to_level"] = describe(values) | {"values": values}
+    for name, members in modes.items():  # the footfalls of the final checkpoint (Fig. 4.6), from the store
+        found = [_final_footfalls(c) for c in members]
+        if members and any(f is not None for f in found):
+            out["modes"]["groups"][name]["footfalls"] = {
+                pair: describe(f[pair] if f else None for f in found)
+                | {"values": [f[pair] if f else None for f in found]}
+                for pair in FOOT_PAIRS
+            }
     for a, b in mode_pairs:
         if f"{a}_vs_{b}" in out["modes"]["tests"]:
             out["modes"]["tests"][f"{a}_vs_{b}"]["steps_to_level"] = welch(at_level[a], at_level[b])
@@ -628,7 +694,9 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
     elif args.kind == "controller":
         claims = controller_claims(report, args.controller)
     elif args.kind == "gait":
-        report = merge_reports(report, [(s, load_report(s)) for s in args.with_stores])
+        report = merge_reports(
+            with_store(report, args.store), [(s, with_store(load_report(s), s)) for s in args.with_stores]
+        )
         claims = gait_claims(report, args.mode_speed, args.speeds, args.spring_speed, args.fraction)
         claims["stores"] = 1 + len(args.with_stores)
     elif args.kind == "protocols":

@@ -308,6 +308,67 @@ def test_the_modes_are_compared_by_the_steps_to_the_weakest_modes_level(claims, 
     assert whole["groups"]["free"]["steps_to_level"]["values"][1] == 40_000.0
 
 
+def _contacts(pattern, rollouts=2, repeats=25):
+    """(R, T, 4) contacts: ``pattern`` (steps × 4 feet: bfootL, ffootL, bfootR, ffootR) repeated."""
+    one = np.tile(np.asarray(pattern, dtype=float), (repeats, 1))
+    return np.stack([one] * rollouts)
+
+
+GALLOP_FEET = [[1, 0, 1, 0], [1, 1, 1, 1], [0, 1, 0, 1], [0, 0, 0, 0]]  # each right foot with its left
+TROT_FEET = [[1, 0, 0, 1], [1, 0, 0, 1], [0, 1, 1, 0], [0, 1, 1, 0]]  # diagonal pairs in turn
+
+
+def test_footfalls_tell_a_gallop_from_a_trot_by_the_feet_that_land_together(claims):
+    gallop = claims.footfall_correlations(_contacts(GALLOP_FEET))
+    trot = claims.footfall_correlations(_contacts(TROT_FEET))
+    assert gallop["back_left_right"] == pytest.approx(1.0) and gallop["front_left_right"] == pytest.approx(
+        1.0
+    )
+    assert trot["back_left_right"] == pytest.approx(-1.0) and trot["diagonals"] == pytest.approx(1.0)
+    assert gallop["diagonals"] == pytest.approx(0.0)  # back and front a quarter cycle apart
+    standing = _contacts([[1, 1, 1, 1]])
+    assert claims.footfall_correlations(standing) == dict.fromkeys(claims.FOOT_PAIRS)  # r undefined
+
+
+def test_the_modes_footfalls_are_read_from_the_stores_final_rollouts(claims, gait_report, tmp_path):
+    from synbench import RolloutBatch
+
+    R, T = 2, 100
+    rng = np.random.default_rng(0)
+    cells = []
+    for cell in gait_report["cells"]:
+        if (
+            cell["agent_params"].get("target_speed") == 3.0
+            and cell["agent_params"].get("spring") == "default"
+        ):
+            gait = cell["agent_params"]["gait"]
+            feet = {"gallop": GALLOP_FEET, "trot": TROT_FEET}.get(gait)
+            contacts = _contacts(feet) if feet else (rng.random((R, T, 4)) > 0.5).astype(float)
+            name = f"{gait}-{cell['seed']}.npz"
+            arrays = {
+                k: np.zeros((R, T, 4)) for k in ("action", "ctrl", "actuator_force", "actuator_velocity")
+            }
+            batch = RolloutBatch(
+                **arrays,
+                work=np.zeros((R, T)),
+                qpos=np.zeros((R, T + 1, 4)),
+                forward_velocity=np.zeros((R, T)),
+                reward=np.zeros((R, T)),
+                dt=0.05,
+                contacts=contacts,
+            )
+            batch.save(tmp_path / name)
+            checkpoints = [*cell["checkpoints"][:-1], {**cell["checkpoints"][-1], "rollout_file": name}]
+            cell = {**cell, "checkpoints": checkpoints}
+        cells.append(cell)
+    report = claims.with_store({"cells": cells}, str(tmp_path))
+    groups = claims.gait_claims(report)["modes"]["groups"]
+    assert groups["gallop"]["footfalls"]["back_left_right"]["mean"] == pytest.approx(1.0)
+    assert groups["trot"]["footfalls"]["diagonals"]["values"] == [pytest.approx(1.0)] * 3
+    assert abs(groups["free"]["footfalls"]["back_left_right"]["mean"]) < 0.3  # random feet: near 0
+    assert "footfalls" not in claims.gait_claims(gait_report)["modes"]["groups"]["gallop"]  # no store
+
+
 def test_gallop_and_trot_are_compared_at_each_speed(claims, gait_report):
     speeds = claims.gait_claims(gait_report)["speeds"]
     assert list(speeds) == ["3", "5"]
