@@ -209,6 +209,8 @@ def load_averages(queue_log: str, name: str) -> list[str]:
             break
         if "load average" in line:
             found.append(" ".join(line.split()))
+            if ended:  # the end marker's own uptime line; later ones (a timer's) are after the study
+                break
     return found
 
 
@@ -270,13 +272,26 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
                 + ".",
             ]
             metrics = (*metrics, "steps_to_level")
+        feet = {g: v["footfalls"] for g, v in claims["modes"]["groups"].items() if "footfalls" in v}
+        if feet:
+            pairs = list(next(iter(feet.values())))
+            out += [
+                "",
+                "Footfalls at the final checkpoint, Pearson r of the feet's contacts "
+                "(`modes.groups.*.footfalls`; +1 land together, −1 in turn):",
+                "",
+                "| mode | " + " | ".join(p.replace("_", " ") for p in pairs) + " |",
+                "|---|" + "---|" * len(pairs),
+                *(f"| {g} | " + " | ".join(_ms(f.get(p), 2) for p in pairs) + " |" for g, f in feet.items()),
+            ]
         out += [
             "",
             "| comparison | " + " | ".join(f"p: {m}" for m in metrics) + " |",
             "|---|" + "---|" * len(metrics),
         ]
-        tests = {
-            f"speed {claims['modes']['target_speed']:g}: {k}": v for k, v in claims["modes"]["tests"].items()
+        tests = {  # the modes' tests have steps_to_level, the speeds' do not: keep both apart
+            f"modes at {claims['modes']['target_speed']:g} m/s: {k}": v
+            for k, v in claims["modes"]["tests"].items()
         }
         for speed, entry in claims["speeds"].items():
             tests |= {f"speed {speed}: {k}": v for k, v in entry["tests"].items()}
@@ -369,11 +384,29 @@ def readme(
         "",
         "## Reading",
         "",
-        "Not written yet: compare the numbers above with the thesis's claim and add the row to "
+        f"{PLACEHOLDER} compare the numbers above with the thesis's claim and add the row to "
         "reports/README.md's claims table.",
         "",
     ]
     return "\n".join(lines)
+
+
+READING = "## Reading\n"
+PLACEHOLDER = "Not written yet:"
+
+
+def keep_reading(new: str, old: str) -> str:
+    """``new`` README text with the "Reading" section of ``old`` when a person has written one.
+
+    A re-render (new code, the same store) rewrites every generated line but must not drop the reading of
+    the numbers, which only a person writes; the placeholder is replaced as usual.
+    """
+    if READING not in old or READING not in new:
+        return new
+    written = old.split(READING, 1)[1]
+    if written.strip().startswith(PLACEHOLDER):
+        return new
+    return new.split(READING, 1)[0] + READING + written
 
 
 def _claims_module() -> Any:
@@ -442,7 +475,10 @@ def render(
     loads = load_averages(queue_log.read_text(errors="replace"), name) if queue_log is not None else []
     head = _run(["git", "rev-parse", "HEAD"]).stdout.strip()
     text = readme(name, study, report, json.loads(claims_text), timing, loads, commit, head)
-    (out / "README.md").write_text(text, encoding="utf-8")
+    previous = out / "README.md"
+    if previous.is_file():
+        text = keep_reading(text, previous.read_text(encoding="utf-8"))
+    previous.write_text(text, encoding="utf-8")
     return [out / f for f in ("report.html", "report.md", "suite.toml", "claims.json", "README.md")]
 
 

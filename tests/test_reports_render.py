@@ -75,6 +75,9 @@ def test_the_load_lines_are_those_from_the_studys_start_to_its_end(render):
     beside += "== b end rc=0\n load average: 4\n== c start\n load average: 5\n"
     assert render.load_averages(beside, "a") == ["load average: 1", "load average: 2", "load average: 3"]
     assert render.load_averages(beside, "b") == ["load average: 2", "load average: 3", "load average: 4"]
+    # a timer's uptime lines after the end marker's own are not the study's
+    timer = "== a start\n load average: 1\n== a end rc=0\n load average: 2\n load average: 3\n"
+    assert render.load_averages(timer, "a") == ["load average: 1", "load average: 2"]
 
 
 def _options(args):
@@ -196,3 +199,14 @@ def test_a_rendered_study_has_the_five_files_and_a_readme_with_the_run(render, t
     # a store of another study is refused, naming both
     with pytest.raises(SystemExit, match="study gait is suite 'gait', profile 'quick'"):
         render.render("gait", store, tmp_path / "gait", None, None, commit.stdout.strip())
+
+
+def test_a_re_render_keeps_the_reading_a_person_wrote(render):
+    new = "# T\n\n- numbers 2\n\n## Reading\n\nNot written yet: compare the numbers\n"
+    assert render.keep_reading(new, "# T\n\n- numbers 1\n\n## Reading\n\nNot written yet: x\n") == new
+    old = "# T\n\n- numbers 1\n\n## Reading\n\nGallop runs farther.\n\n- a row\n"
+    assert (
+        render.keep_reading(new, old)
+        == "# T\n\n- numbers 2\n\n## Reading\n\nGallop runs farther.\n\n- a row\n"
+    )
+    assert render.keep_reading(new, "no sections") == new
