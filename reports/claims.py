@@ -366,19 +366,10 @@ def footfall_correlations(contacts: np.ndarray) -> dict[str, float | None]:
 
 def _final_footfalls(cell: Mapping[str, Any]) -> dict[str, float | None] | None:
     """:func:`footfall_correlations` of the cell's final checkpoint's stored rollouts, if they are there."""
-    from pathlib import Path
+    from synbench_reports.figures import load_rollout  # the reports' own reader (path kept in the store)
 
-    from synbench import RolloutBatch
-
-    root = cell.get("_store")
-    relative = cell["checkpoints"][-1].get("rollout_file") if cell["checkpoints"] else None
-    if root is None or not relative:
-        return None
-    path = (Path(root) / relative).resolve()
-    if not path.is_relative_to(Path(root).resolve()) or not path.is_file():
-        return None
-    batch = RolloutBatch.load(path)
-    if batch.contacts is None or batch.contacts.shape[-1] != 4:
+    batch = load_rollout(cell.get("_store"), cell)
+    if batch is None or batch.contacts is None or batch.contacts.shape[-1] != 4:
         return None
     return footfall_correlations(batch.contacts)
 
@@ -426,17 +417,8 @@ def level_steps(
     time, so a slow group looks, if anything, faster than it is). Returns the level's description
     (``None`` when no group has a positive mean final distance) and each group's values.
     """
-    finals = {
-        name: float(np.mean(values))
-        for name, members in groups.items()
-        if (
-            values := [
-                c["run_metrics"]["performance"]
-                for c in members
-                if _finite(c["run_metrics"].get("performance"))
-            ]
-        )
-    }
+    means = {name: describe(c["run_metrics"].get("performance") for c in m) for name, m in groups.items()}
+    finals = {name: d["mean"] for name, d in means.items() if "mean" in d}
     if not finals or min(finals.values()) <= 0:
         return None, {}
     weakest = min(finals, key=finals.__getitem__)
@@ -455,10 +437,6 @@ def level_steps(
             values[name].append(float(steps[-1]) if kept is None else kept)
     described = {"performance": level, "fraction": fraction, "of_group": weakest, "censored": censored}
     return described, values
-
-
-def _finite(value: Any) -> bool:
-    return value is not None and bool(np.isfinite(value))
 
 
 def _gait_value(cell: Mapping[str, Any], metric: str, fraction: float) -> float | None:
