@@ -12,7 +12,8 @@ repository; once one has finished::
 writes ``reports/arm3d-torque/``: ``report.html`` and ``report.md`` (``synbench report``),
 ``suite.toml`` (the suite file at the run's commit, ``git show COMMIT:suites/…``), ``claims.json``
 (``reports/claims.py``) and ``README.md`` with the exact command, the wall and CPU time of the run
-(from its ``/usr/bin/time -v`` log), the machine's load averages recorded in the queue log while it
+(from its ``/usr/bin/time -v`` log; a run resumed after it was killed gives ``--log`` once per invocation,
+and the README counts the killed ones), the machine's load averages recorded in the queue log while it
 ran, the run's commit and headline numbers from ``claims.json``. The README's reading of the numbers
 (what the claims table says) is left to a person: its "Reading" section says so until it is written.
 
@@ -188,29 +189,57 @@ def parse_time_log(text: str) -> Timing:
     )
 
 
+def parse_time_logs(texts: Sequence[str]) -> tuple[Timing | None, int]:
+    """The time reports of a study's invocations (one log each, in order) added up, and how many had none.
+
+    A study resumed with the same command after a killed run has one log per invocation; a killed one
+    has no ``/usr/bin/time -v`` report (its time is not known, so it is counted, not added). Returns
+    ``(total, missing)``: the sum of the complete reports' wall, user and system time with the last
+    report's exit status (``None`` when no log has a report), and the number of logs without one.
+    """
+    timings, missing = [], 0
+    for number, text in enumerate(texts, start=1):
+        try:
+            timings.append(parse_time_log(text))
+        except ValueError as exc:
+            if "incomplete" in str(exc):
+                raise ValueError(f"{exc} (log {number} of {len(texts)})") from None
+            missing += 1
+    if not timings:
+        return None, missing
+    if len(timings) == 1:
+        return timings[0], missing
+    wall = sum(t.wall_s for t in timings)
+    user, system = sum(t.user_s for t in timings), sum(t.system_s for t in timings)
+    share = 100 * (user + system) / wall if wall > 0 else None
+    return Timing(wall, user, system, share, timings[-1].exit_status), missing
+
+
 def load_averages(queue_log: str, name: str) -> list[str]:
-    """The ``load average`` lines the queue log holds from the study's start marker to its end marker.
+    """The ``load average`` lines the queue log holds from each of the study's start markers to its end.
 
     The queue log has ``== NAME start ISO`` and ``== NAME end ISO rc=N`` lines; ``uptime`` lines in
     between (or right after the end marker) record the machine's load while the study ran. Another
     study's markers in between (one that ran beside it) do not end the span; without an end marker (a run
-    still going, or killed) it runs to the log's end.
+    still going, or killed) it runs to the study's next start marker (a resume) or the log's end.
     """
     lines = queue_log.splitlines()
     starts = [i for i, line in enumerate(lines) if line.startswith(f"== {name} start")]
-    if not starts:
-        return []
-    found, ended = [], False
-    for line in lines[starts[-1] + 1 :]:
-        if line.startswith(f"== {name} end"):
-            ended = True
-            continue
-        if ended and line.startswith("== "):
-            break
-        if "load average" in line:
-            found.append(" ".join(line.split()))
-            if ended:  # the end marker's own uptime line; later ones (a timer's) are after the study
+    found: list[str] = []
+    for start in starts:
+        ended = False
+        for line in lines[start + 1 :]:
+            if line.startswith(f"== {name} start"):
                 break
+            if line.startswith(f"== {name} end"):
+                ended = True
+                continue
+            if ended and line.startswith("== "):
+                break
+            if "load average" in line:
+                found.append(" ".join(line.split()))
+                if ended:  # the end marker's own uptime line; later ones (a timer's) are after the study
+                    break
     return found
 
 
@@ -325,6 +354,7 @@ def readme(
     loads: Sequence[str],
     commit: str,
     rendered_at: str,
+    untimed: int = 0,
 ) -> str:
     """The study's README.md (see the module docstring)."""
     suite = report["suite"]
@@ -356,16 +386,23 @@ def readme(
             + " (`--with`, the same suite and profile), so its comparisons span both stores; the reports "
             "and the scale above are this store's alone."
         )
+    killed = (
+        f" {untimed} more invocation(s) of the same command have no time report (killed before they "
+        "ended; the queue log's markers say when), so their time is not counted here; the work of the "
+        "cells they left unfinished was redone."
+        if untimed
+        else ""
+    )
     if timing is not None:
         share = f"; the run got {timing.cpu_percent:.0f} % of a core on average" if timing.cpu_percent else ""
         lines.append(
             f"- Wall time: {_duration(timing.wall_s)} ({timing.wall_s:,.0f} s) with `--workers 2` on a "
             f"{cpus}-core machine; {timing.cpu_s:,.0f} s of CPU time ({timing.cpu_s / 3600:.2f} core-hours) "
             f"in all{share}; the cells' own training + evaluation time adds up to {seconds:,.0f} s; exit "
-            f"status {timing.exit_status}."
+            f"status {timing.exit_status}.{killed}"
         )
     else:
-        lines.append("- Wall time: not recorded (no `/usr/bin/time -v` log given).")
+        lines.append(f"- Wall time: not recorded (no `/usr/bin/time -v` report given).{killed}")
     if loads:
         lines.append(
             "- Machine load while it ran (queue log, `uptime`): " + "; ".join(f"`{x}`" for x in loads) + "."
@@ -429,13 +466,14 @@ def render(
     name: str,
     store: Path,
     out: Path,
-    log: Path | None,
+    log: Path | Sequence[Path] | None,
     queue_log: Path | None,
     commit: str,
     others: Sequence[Path] = (),
 ) -> list[Path]:
     """Write the study's five files into ``out``; the paths written.
 
+    ``log``: the run's ``/usr/bin/time -v`` log, or one per invocation when it was resumed (in order).
     ``others``: the results directories of ``STUDIES[name].claims_with``, in that order (their cells join
     the claims, not the reports).
     """
@@ -471,10 +509,11 @@ def render(
     arguments = claims.parser().parse_args([kind, str(store), *rest, *joined])
     claims_text = claims.dumps(claims.claims_of(report, arguments))
     (out / "claims.json").write_text(claims_text, encoding="utf-8")
-    timing = parse_time_log(log.read_text(errors="replace")) if log is not None else None
+    logs = [] if log is None else [log] if isinstance(log, Path) else list(log)
+    timing, untimed = parse_time_logs([path.read_text(errors="replace") for path in logs])
     loads = load_averages(queue_log.read_text(errors="replace"), name) if queue_log is not None else []
     head = _run(["git", "rev-parse", "HEAD"]).stdout.strip()
-    text = readme(name, study, report, json.loads(claims_text), timing, loads, commit, head)
+    text = readme(name, study, report, json.loads(claims_text), timing, loads, commit, head, untimed)
     previous = out / "README.md"
     if previous.is_file():
         text = keep_reading(text, previous.read_text(encoding="utf-8"))
@@ -488,7 +527,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("study", nargs="?", choices=sorted(STUDIES), help="the study to render")
     parser.add_argument("--list", action="store_true", help="print every study's run and claims command")
     parser.add_argument("--store", type=Path, help="the study's results directory")
-    parser.add_argument("--log", type=Path, help="the run's log with `/usr/bin/time -v` output")
+    parser.add_argument(
+        "--log",
+        type=Path,
+        action="append",
+        default=[],
+        help="the run's log with `/usr/bin/time -v` output; once per invocation of a resumed run, in order",
+    )
     parser.add_argument("--queue-log", type=Path, help="the queue log with `uptime` lines")
     commit = parser.add_mutually_exclusive_group()
     commit.add_argument("--commit", help="the commit the run used")
@@ -528,7 +573,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             args.with_stores,
         )
     except ValueError as exc:
-        sys.exit(f"render_study.py: {args.log}: {exc}")
+        sys.exit(f"render_study.py: {', '.join(map(str, args.log))}: {exc}")
     for path in written:
         print(f"wrote {path}")
 

@@ -61,6 +61,20 @@ def test_the_last_time_report_of_a_log_gives_wall_and_cpu_time(render):
         render.parse_time_log('\tCommand being timed: "x"\n\tUser time (seconds): 1.0\n')
 
 
+def test_a_resumed_runs_logs_add_up_and_a_killed_invocation_is_counted_not_guessed(render):
+    first = TIME_LOG.format(previous="").replace("1:14:30", "10:00").replace("8123.45", "1000.0")
+    second = TIME_LOG.format(previous="")
+    total, missing = render.parse_time_logs([first, second])
+    assert total.wall_s == 600 + 4470 and total.cpu_s == pytest.approx(1076.55 + 8200.0)
+    assert total.cpu_percent == pytest.approx(100 * total.cpu_s / total.wall_s) and missing == 0
+    killed = ""  # `/usr/bin/time -v` wrote nothing: the process group was killed before it reported
+    total, missing = render.parse_time_logs([killed, second])
+    assert total == render.parse_time_log(second) and missing == 1
+    assert render.parse_time_logs([killed]) == (None, 1) and render.parse_time_logs([]) == (None, 0)
+    with pytest.raises(ValueError, match=r"incomplete \(log 2 of 2\)"):
+        render.parse_time_logs([second, '\tCommand being timed: "x"\n'])
+
+
 def test_the_load_lines_are_those_from_the_studys_start_to_its_end(render):
     assert render.load_averages(QUEUE_LOG, "arm3d-torque") == [
         "16:28:58 up 5 min, 0 user, load average: 1.25, 0.64, 0.27",
@@ -78,6 +92,10 @@ def test_the_load_lines_are_those_from_the_studys_start_to_its_end(render):
     # a timer's uptime lines after the end marker's own are not the study's
     timer = "== a start\n load average: 1\n== a end rc=0\n load average: 2\n load average: 3\n"
     assert render.load_averages(timer, "a") == ["load average: 1", "load average: 2"]
+    # a killed run (no end marker) resumed with the same command: both invocations' lines
+    resumed = "== a start\n load average: 1\n== a start\n load average: 2\n== a end rc=0\n load average: 3\n"
+    resumed += "== b start\n load average: 4\n"
+    assert render.load_averages(resumed, "a") == ["load average: 1", "load average: 2", "load average: 3"]
 
 
 def _options(args):
@@ -177,12 +195,12 @@ def test_a_rendered_study_has_the_five_files_and_a_readme_with_the_run(render, t
             opened.add_checkpoint(cell["id"], _record(step, performance=error, sa=2.0 + t * step / 100))
         opened.finish_cell(cell["id"], {"sea": t + 0.1 * seed, "performance": 0.05 + 0.01 * seed}, 1.0, 1.0)
     opened.close()
+    (tmp_path / "killed.log").write_text("")  # a first invocation killed before `time` reported
     (tmp_path / "time.log").write_text(TIME_LOG.format(previous=""))
     (tmp_path / "queue.log").write_text(QUEUE_LOG)
     out = tmp_path / "arm3d-torque"
-    written = render.render(
-        "arm3d-torque", store, out, tmp_path / "time.log", tmp_path / "queue.log", commit.stdout.strip()
-    )
+    logs = [tmp_path / "killed.log", tmp_path / "time.log"]
+    written = render.render("arm3d-torque", store, out, logs, tmp_path / "queue.log", commit.stdout.strip())
     assert [p.name for p in written] == ["report.html", "report.md", "suite.toml", "claims.json", "README.md"]
     assert all(p.is_file() and p.stat().st_size > 0 for p in written)
     claims = json.loads((out / "claims.json").read_text())
@@ -192,6 +210,7 @@ def test_a_rendered_study_has_the_five_files_and_a_readme_with_the_run(render, t
     assert render.run_command(render.STUDIES["arm3d-torque"]) in readme
     assert "--profile quick" in readme  # what tests/test_reports_claims.py checks of every study
     assert "1 h 14 min (4,470 s)" in readme and "8,200 s of CPU time (2.28 core-hours)" in readme
+    assert "1 more invocation(s) of the same command have no time report (killed" in readme
     assert "load average: 4.10, 4.02, 3.90" in readme
     assert f"at commit {commit.stdout[:7]}" in readme
     assert "| sea | 0.3 ± 0.071 | 0.55 ± 0.071 | 1.05 ± 0.071 |" in readme
