@@ -236,3 +236,50 @@ def test_the_stance_diagram_shows_the_last_seconds_of_the_rollout(store, monkeyp
     image = F.gait_diagram(report, label, root).axes[0].images[0]
     assert image.get_extent() == pytest.approx([T * 0.05 - 0.5, T * 0.05, 3.5, -0.5])
     assert np.array_equal(np.asarray(image.get_array()), whole[:, -10:])  # the end, not the start
+
+
+@pytest.mark.filterwarnings("error::UserWarning")  # e.g. "constrained_layout not applied": axes collapsed
+def test_long_labels_wrap_inside_the_figure(store) -> None:
+    """A title names the user's agent label; a long one breaks inside the figure instead of leaving it."""
+    report, root = store
+    # synbench's own labels have no spaces: fullcheetah(body=heavy,gait=trot,target_speed=5.0,…)
+    long_label = "W(" + ",".join(f"parameter_{i}={i}.0" for i in range(8)) + ")"
+    cells = [
+        {**c, "agent": long_label, "agent_label": long_label}
+        for c in report["cells"]
+        if c["agent_label"] == "W[size=1]" or c["sweep"][1] == 2
+    ]
+    relabelled = {**report, "cells": cells, "tables": [_table(long_label)]}
+    figures = [item.figure for item in F.report_figures(relabelled, root)]
+    assert len(figures) >= 8  # the per-table figures, the sweep and the scatter
+    for fig in figures:
+        renderer = fig.canvas.get_renderer()
+        fig.draw(renderer)
+        titles = [ax.title for ax in fig.axes] + ([fig._suptitle] if fig._suptitle else [])
+        for title in titles:
+            if title.get_text():
+                box = title.get_window_extent(renderer)
+                assert fig.bbox.x0 - 1 <= box.x0 and box.x1 <= fig.bbox.x1 + 1, title.get_text()
+
+
+def test_fitted_breaks_after_spaces_and_commas_and_cuts_longer_runs() -> None:
+    fig = Figure(figsize=(2.0, 2.0))  # 2 in at 10 pt: 24 characters a line
+    assert F._fitted(fig, "short title", 10) == "short title"
+    text = "fullcheetah(body=heavy,gait=trot,target_speed=5.0): over training"
+    lines = F._fitted(fig, text, 10).split("\n")
+    assert all(len(line) <= 24 for line in lines) and "".join(lines).replace(" ", "") == text.replace(" ", "")
+    assert lines[0] == "fullcheetah(body=heavy,"
+    assert F._fitted(fig, "x" * 50, 10).split("\n") == ["x" * 24, "x" * 24, "xx"]
+
+
+def test_a_sweep_entry_with_fixed_parameters_is_named_like_its_section(store) -> None:
+    report, _root = store
+    cells = [
+        {
+            **c,
+            "agent_label": f"walker(mass=2,size={c['sweep'][1]})",
+            "agent_params": {**c["agent_params"], "mass": 2},
+        }
+        for c in report["cells"]
+    ]
+    assert list(F.sweep_groups({**report, "cells": cells})) == [("walker (mass=2)", "size")]

@@ -53,6 +53,51 @@ def _figure(width: float, height: float) -> Figure:
     return fig
 
 
+def _fitted(fig: Figure, text: str, fontsize: float, share: float = 1.0) -> str:
+    """``text`` broken into lines that fit ``share`` of the figure's width at ``fontsize`` (points).
+
+    Titles name the user's agent labels, which can be longer than the figure and have no spaces
+    (``fullcheetah(body=heavy,gait=trot,…)``): lines break after a space or a comma, a longer run of
+    characters is cut. The width of a character is taken as 0.6 em (DejaVu Sans averages less).
+    """
+    per_line = max(12, int(fig.get_figwidth() * share * 72 / (0.6 * fontsize)))
+    lines: list[str] = []
+    for paragraph in text.split("\n"):
+        line = ""
+        for chunk in re.findall(r"[^\s,]*[\s,]*", paragraph):
+            while len(chunk) > per_line:  # a run without a break point: cut it
+                if line:
+                    lines.append(line.rstrip())
+                    line = ""
+                lines.append(chunk[:per_line])
+                chunk = chunk[per_line:]
+            if len(line) + len(chunk.rstrip()) > per_line and line:
+                lines.append(line.rstrip())
+                line = ""
+            line += chunk
+        lines.append(line.rstrip())
+    return "\n".join(lines)
+
+
+def _axes_share(ax: Any) -> float:
+    """The share of its figure's width that ``ax``'s grid cell spans (1 for an axes of its own)."""
+    spec = ax.get_subplotspec()
+    return 1.0 if spec is None else len(spec.colspan) / spec.get_gridspec().ncols
+
+
+def _set_title(ax: Any, text: str, fontsize: float) -> None:
+    """``ax``'s title, broken to fit its axes (:func:`_fitted`) and wrapped at the figure's edge.
+
+    The axes spans about 80 % of its grid cell (the rest holds its tick labels and axis label).
+    """
+    ax.set_title(_fitted(ax.figure, text, fontsize, 0.8 * _axes_share(ax)), fontsize=fontsize, wrap=True)
+
+
+def _set_suptitle(fig: Figure, text: str, fontsize: float) -> None:
+    """``fig``'s title, broken to fit its width (:func:`_fitted`) and wrapped at its edge."""
+    fig.suptitle(_fitted(fig, text, fontsize), fontsize=fontsize, wrap=True)
+
+
 def _colours(report: Report) -> dict[str, Any]:
     from matplotlib import colormaps
 
@@ -151,7 +196,7 @@ def synergy_development(report: Report, label: str) -> Figure | None:
     for ax, (algorithm, curves) in zip(axes, groups.items(), strict=True):
         for step, curve in curves.items():
             ax.plot(np.arange(1, len(curve) + 1), curve, color=cmap(norm(step)), lw=1.4, marker=".")
-        ax.set_title(f"{label} — {algorithm}", fontsize=10)
+        _set_title(ax, f"{label} — {algorithm}", 10)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("number of spatiotemporal components k [—]")
         ax.set_ylabel("R² [—]")
@@ -208,7 +253,7 @@ def training_curves(report: Report, label: str) -> Figure | None:
         ax.set_xlabel("env steps")
         ax.set_ylabel(_axis_label(report, metric, label))
         ax.legend(fontsize=8)
-    fig.suptitle(f"{label}: over training (mean ± sd over seeds)", fontsize=10)
+    _set_suptitle(fig, f"{label}: over training (mean ± sd over seeds)", 10)
     return fig
 
 
@@ -257,15 +302,16 @@ def run_bars(report: Report, label: str) -> Figure | None:
         ax.set_ylabel(_axis_label(report, column, label, run_level=True))
         note = _p_text(table, column)
         if note:
-            ax.set_title(note, fontsize=7)
-    fig.suptitle(f"{label}: run-level metrics (mean ± sd over seeds; p, Holm-adjusted)", fontsize=10)
+            _set_title(ax, note, 7)
+    _set_suptitle(fig, f"{label}: run-level metrics (mean ± sd over seeds; p, Holm-adjusted)", 10)
     return fig
 
 
 def sweep_groups(report: Report) -> dict[tuple[str, str], list[Mapping[str, Any]]]:
-    """Finished swept cells grouped by agent entry (agent name and fixed parameters) and swept parameter."""
-    import json
+    """Finished swept cells grouped by agent entry (agent name and fixed parameters) and swept parameter.
 
+    The entry reads like the report's sweep section titles: ``name (k=v, …)``, its fixed parameters sorted.
+    """
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for cell in _done(report):
         sweep = cell.get("sweep")
@@ -277,7 +323,9 @@ def sweep_groups(report: Report) -> dict[tuple[str, str], list[Mapping[str, Any]
         name = cell["agent_label"]
         name = name[: -len(suffix)] if name.endswith(suffix) else cell["agent"]
         key = (
-            f"{name} {json.dumps(fixed, sort_keys=True)}" if fixed and name == cell["agent"] else name,
+            f"{name} ({', '.join(f'{k}={v}' for k, v in sorted(fixed.items()))})"
+            if fixed and name == cell["agent"]
+            else name,
             param,
         )
         groups.setdefault(key, []).append(cell)
@@ -314,7 +362,7 @@ def sweep_sea(report: Report, group: tuple[str, str]) -> Figure | None:
     ax.set_xticks([position[v] for v in values], [str(v) for v in values])
     ax.set_xlabel(f"{param} (swept parameter)")
     ax.set_ylabel(_axis_label(report, "sea", run_level=True))
-    ax.set_title(f"{name}: SEA along {param} (mean ± sd over seeds)", fontsize=10)
+    _set_title(ax, f"{name}: SEA along {param} (mean ± sd over seeds)", 10)
     ax.legend(fontsize=8)
     return fig
 
@@ -390,13 +438,14 @@ def performance_sea(report: Report, kind: str) -> Figure | None:
         if any(cell["algorithm"] == a for cell in cells)
     ]
     handles += [
-        Line2D([], [], color="k", marker=m, ls="", label=lab, mfc="none") for lab, m in markers.items()
-    ]
+        Line2D([], [], color="k", marker=m, ls="", label=_fitted(fig, lab, 7, 0.3), mfc="none")
+        for lab, m in markers.items()
+    ]  # a legend of agent labels right of the axes: at most 30 % of the width, or the axes collapse
     ax.legend(handles=handles, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     ax.set_xlabel(_axis_label(report, "sea", run_level=True))
     better = "lower is better, axis inverted" if direction == "lower" else "higher is better"
     ax.set_ylabel(f"{_axis_label(report, 'performance', tables[0]['agent'], run_level=True)} ({better})")
-    ax.set_title(f"performance vs SEA ({kind}); split at the medians", fontsize=10)
+    _set_title(ax, f"performance vs SEA ({kind}); split at the medians", 10)
     return fig
 
 
@@ -433,8 +482,8 @@ def spatial_loadings(report: Report, label: str) -> Figure | None:
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xlabel("joint (actuator)")
         ax.set_ylabel("loading of component 1 [—]")
-        ax.set_title(f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}", fontsize=9)
-    fig.suptitle(f"{label}: spatial synergy loadings (final checkpoint)", fontsize=10)
+        _set_title(ax, f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}", 9)
+    _set_suptitle(fig, f"{label}: spatial synergy loadings (final checkpoint)", 10)
     return fig
 
 
@@ -489,12 +538,13 @@ def gait_diagram(report: Report, label: str, store_root: Path | None) -> Figure 
         )
         ax.set_xlabel("time [s]")
         ax.set_ylabel("foot")
-        ax.set_title(
+        _set_title(
+            ax,
             f"{algorithm}, seed {cell['seed']}, step {cell['checkpoints'][-1]['step']}, rollout 0, its last "
             f"{shown * batch.dt:.3g} s (black = in contact)",
-            fontsize=9,
+            9,
         )
-    fig.suptitle(f"{label}: gait stance diagram", fontsize=10)
+    _set_suptitle(fig, f"{label}: gait stance diagram", 10)
     return fig
 
 
@@ -518,11 +568,10 @@ def phase_portrait(report: Report, label: str, store_root: Path | None) -> Figur
         r = cell["checkpoints"][-1]["metrics"].get("joint_correlation")
         ax.set_xlabel(f"{names[i]} angle [rad]")
         ax.set_ylabel(f"{names[j]} angle [rad]")
-        ax.set_title(
-            f"{algorithm}, seed {cell['seed']}: r = {r:.3f}" if _finite(r) else f"{algorithm}: r = n/a",
-            fontsize=9,
+        _set_title(
+            ax, f"{algorithm}, seed {cell['seed']}: r = {r:.3f}" if _finite(r) else f"{algorithm}: r = n/a", 9
         )
-    fig.suptitle(f"{label}: joint phase portrait (rollout 0, final checkpoint)", fontsize=10)
+    _set_suptitle(fig, f"{label}: joint phase portrait (rollout 0, final checkpoint)", 10)
     return fig
 
 
@@ -569,8 +618,8 @@ def fingertip_path(report: Report, label: str, store_root: Path | None) -> Figur
             ax.set_xlabel("time [s]")
             ax.set_ylabel("tracking error [m]")
         ax.legend(fontsize=7)
-        ax.set_title(title, fontsize=9)
-    fig.suptitle(f"{label}: fingertip path vs target (rollout 0, final checkpoint)", fontsize=10)
+        _set_title(ax, title, 9)
+    _set_suptitle(fig, f"{label}: fingertip path vs target (rollout 0, final checkpoint)", 10)
     return fig
 
 
