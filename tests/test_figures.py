@@ -283,3 +283,25 @@ def test_a_sweep_entry_with_fixed_parameters_is_named_like_its_section(store) ->
         for c in report["cells"]
     ]
     assert list(F.sweep_groups({**report, "cells": cells})) == [("walker (mass=2)", "size")]
+
+
+def test_dollar_signs_in_labels_are_drawn_literally_not_as_mathtext(store) -> None:
+    """A label's ``$…$`` would be mathtext; ``$^$`` is not valid mathtext and would stop the report."""
+    import io
+
+    report, root = store
+    label = "W[$^$ size=1]"  # sweep name "W[$^$ size" is cut at "[size=…]" only when it ends with it
+    cells = [
+        {**c, "agent": "w$^$", "agent_label": label if c["agent_label"] == "W[size=1]" else c["agent_label"]}
+        for c in report["cells"]
+    ]
+    for c in cells:
+        c["actuators"] = ["hip $x$", "knee $^$"]
+    dollars = {**report, "cells": cells, "tables": [_table(label), _table("W[size=2]")]}
+    items = list(F.report_figures(dollars, root))
+    assert len(items) >= 9
+    for item in items:
+        item.figure.savefig(io.BytesIO(), format="png")  # a mathtext parse error raises here
+    development = next(i for i in items if i.key.endswith("__development")).figure
+    shown = development.axes[0].title
+    assert shown.get_text() == r"W[\$^\$ size=1] — a" and not shown._preprocess_math(shown.get_text())[1]

@@ -53,6 +53,15 @@ def _figure(width: float, height: float) -> Figure:
     return fig
 
 
+def _literal(text: Any) -> str:
+    """``text`` as matplotlib draws it literally: ``$`` escaped, so a label's ``$…$`` is not mathtext.
+
+    Labels, sweep values and names in a report are the user's or a plugin's; unescaped, a pair of ``$``
+    turns them into math, and one that is not valid mathtext (``$^$``) stops the whole report.
+    """
+    return str(text).replace("$", r"\$")
+
+
 def _fitted(fig: Figure, text: str, fontsize: float, share: float = 1.0) -> str:
     """``text`` broken into lines that fit ``share`` of the figure's width at ``fontsize`` (points).
 
@@ -76,7 +85,7 @@ def _fitted(fig: Figure, text: str, fontsize: float, share: float = 1.0) -> str:
                 line = ""
             line += chunk
         lines.append(line.rstrip())
-    return "\n".join(lines)
+    return _literal("\n".join(lines))
 
 
 def _axes_share(ax: Any) -> float:
@@ -132,7 +141,7 @@ def _axis_label(report: Report, metric: str, label: str | None = None, run_level
     entry = next((m for m in definitions if m["name"] == metric), {})
     text = (table or {}).get("labels", {}).get(metric) or entry.get("label") or metric
     unit = entry.get("unit") or (report["units"].get(metric, "") if run_level else "")
-    return f"{text} [{unit}]" if unit else f"{text} [—]"
+    return _literal(f"{text} [{unit}]" if unit else f"{text} [—]")
 
 
 def _finite(value: Any) -> bool:
@@ -246,7 +255,7 @@ def training_curves(report: Report, label: str) -> Figure | None:
             steps = np.array(sorted(by_step))
             stats = np.array([_mean_sd(by_step[s]) for s in steps])
             colour = colours[algorithm]
-            ax.plot(steps, stats[:, 0], color=colour, marker="o", ms=3, label=algorithm)
+            ax.plot(steps, stats[:, 0], color=colour, marker="o", ms=3, label=_literal(algorithm))
             ax.fill_between(
                 steps, stats[:, 0] - stats[:, 1], stats[:, 0] + stats[:, 1], color=colour, alpha=0.2
             )
@@ -297,7 +306,7 @@ def run_bars(report: Report, label: str) -> Figure | None:
         for xi, mean in zip(x, means, strict=True):
             if mean is None:
                 ax.text(xi, 0, "n/a", ha="center", va="bottom", fontsize=8)
-        ax.set_xticks(x, [r["algorithm"] for r in rows])
+        ax.set_xticks(x, [_literal(r["algorithm"]) for r in rows])
         ax.set_xlabel("algorithm")
         ax.set_ylabel(_axis_label(report, column, label, run_level=True))
         note = _p_text(table, column)
@@ -354,13 +363,15 @@ def sweep_sea(report: Report, group: tuple[str, str]) -> Figure | None:
         if not points:
             continue
         x, mean, sd = np.array(points).T
-        ax.errorbar(x, mean, yerr=sd, marker="o", capsize=4, color=colours[algorithm], label=algorithm)
+        ax.errorbar(
+            x, mean, yerr=sd, marker="o", capsize=4, color=colours[algorithm], label=_literal(algorithm)
+        )
         drawn = True
     if not drawn:
         return None
     name, param = group
-    ax.set_xticks([position[v] for v in values], [str(v) for v in values])
-    ax.set_xlabel(f"{param} (swept parameter)")
+    ax.set_xticks([position[v] for v in values], [_literal(v) for v in values])
+    ax.set_xlabel(_literal(f"{param} (swept parameter)"))
     ax.set_ylabel(_axis_label(report, "sea", run_level=True))
     _set_title(ax, f"{name}: SEA along {param} (mean ± sd over seeds)", 10)
     ax.legend(fontsize=8)
@@ -433,7 +444,7 @@ def performance_sea(report: Report, kind: str) -> Figure | None:
     from matplotlib.lines import Line2D
 
     handles = [
-        Line2D([], [], color=c, marker="o", ls="", label=a)
+        Line2D([], [], color=c, marker="o", ls="", label=_literal(a))
         for a, c in colours.items()
         if any(cell["algorithm"] == a for cell in cells)
     ]
@@ -474,7 +485,7 @@ def spatial_loadings(report: Report, label: str) -> Figure | None:
         )
         ax.set_xticks(
             np.arange(len(loadings)),
-            names,
+            [_literal(n) for n in names],
             rotation=45 if len(names) > 4 else 0,
             ha="right" if len(names) > 4 else "center",
             fontsize=8,
@@ -566,8 +577,8 @@ def phase_portrait(report: Report, label: str, store_root: Path | None) -> Figur
         names += [f"joint {k}" for k in range(len(names), batch.qpos.shape[-1])]
         ax.plot(batch.qpos[0, :, i], batch.qpos[0, :, j], color=colours[algorithm], lw=0.8)
         r = cell["checkpoints"][-1]["metrics"].get("joint_correlation")
-        ax.set_xlabel(f"{names[i]} angle [rad]")
-        ax.set_ylabel(f"{names[j]} angle [rad]")
+        ax.set_xlabel(_literal(f"{names[i]} angle [rad]"))
+        ax.set_ylabel(_literal(f"{names[j]} angle [rad]"))
         _set_title(
             ax, f"{algorithm}, seed {cell['seed']}: r = {r:.3f}" if _finite(r) else f"{algorithm}: r = n/a", 9
         )
