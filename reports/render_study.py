@@ -313,6 +313,17 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
                 "|---|" + "---|" * len(pairs),
                 *(f"| {g} | " + " | ".join(_ms(f.get(p), 2) for p in pairs) + " |" for g, f in feet.items()),
             ]
+        trends = {m: t for m, t in (claims["springs"].get("spearman") or {}).items() if t}
+        if trends:
+            order = claims["springs"]["order"]
+            out += [
+                "",
+                f"Spring presets {', '.join(order)} (least to most joint-spring effect, ranked "
+                f"0–{len(order) - 1}): Spearman ρ of each metric against the rank over the cells, "
+                "`springs.spearman`: "
+                + ", ".join(f"{m} {t['rho']:.2f} (p = {t['p']:.2g}, n = {t['n']})" for m, t in trends.items())
+                + ".",
+            ]
         out += [
             "",
             "| comparison | " + " | ".join(f"p: {m}" for m in metrics) + " |",

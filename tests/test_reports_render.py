@@ -229,3 +229,35 @@ def test_a_re_render_keeps_the_reading_a_person_wrote(render):
         == "# T\n\n- numbers 2\n\n## Reading\n\nGallop runs farther.\n\n- a row\n"
     )
     assert render.keep_reading(new, "no sections") == new
+
+
+def test_the_gait_headline_has_the_level_the_footfalls_the_spring_trend_and_every_test(render):
+    entry = {"n": 3, "mean": 1.0, "sd": 0.5}
+    group = {"seeds": [0, 1, 2], "performance": entry}
+    tests = {"performance": {"p": 0.01}, "steps_to_level": {"p": 0.05}}
+    claims = {
+        "configurations": {"gallop@3/default": group},
+        "modes": {
+            "target_speed": 3.0,
+            "level": {"performance": 15.3, "fraction": 0.9, "of_group": "free", "censored": 1},
+            "groups": {
+                "free": {"steps_to_level": entry, "footfalls": {"diagonals": entry}},
+                "gallop": {"steps_to_level": entry, "footfalls": {"diagonals": entry}},
+            },
+            "tests": {"gallop_vs_free": tests},
+        },
+        "speeds": {"5": {"tests": {"gallop_vs_trot": {"performance": {"p": 0.14}}}}},
+        "springs": {
+            "order": ["min", "default", "max"],
+            "spearman": {"performance": {"rho": 0.61, "p": 0.08, "n": 9}, "energy": None},
+            "tests": {"min_vs_max": {"performance": {"p": 0.2}}},
+        },
+    }
+    text = "\n".join(render.headline(claims, "gait"))
+    assert "Steps to the level 15.3 m (0.9 of the free mode's mean final distance; 1 run(s) censored" in text
+    assert "| free | 1 ± 0.5 |" in text  # the footfalls table
+    assert "Spring presets min, default, max (least to most joint-spring effect, ranked 0–2)" in text
+    spring_line = next(line for line in text.splitlines() if line.startswith("Spring presets"))
+    assert spring_line.endswith("performance 0.61 (p = 0.08, n = 9).")  # energy: no trend, left out
+    assert "| modes at 3 m/s: gallop_vs_free | 0.01 |" in text and "| 0.05 |" in text
+    assert "| speed 5: gallop_vs_trot | 0.14 |" in text and "| springs: min_vs_max | 0.2 |" in text
