@@ -14,6 +14,7 @@ import sqlite3
 import subprocess
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from conftest import REPO, SYNBENCH, make_plugin_dist, run_cli
@@ -125,12 +126,27 @@ def _group_alive(pgid: int) -> list[int]:
     return alive
 
 
+def _ended(process: subprocess.Popen, after: str, timeout: float = 60) -> tuple[str, str]:
+    """``process.communicate()``; if it has not ended within ``timeout`` s, fail with its threads' stacks.
+
+    ``synbench`` prints every thread's stack on SIGUSR1 (faulthandler), so a hang says where it is.
+    """
+    try:
+        return process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.kill(process.pid, signal.SIGUSR1)
+        time.sleep(2)
+        os.killpg(process.pid, signal.SIGKILL)
+        _, stderr = process.communicate()
+        pytest.fail(f"the run had not ended {timeout:g} s after {after}; its threads then:\n{stderr}")
+
+
 def _stored_checkpoints(out: Path) -> int:
     with sqlite3.connect(out / "synbench.db", timeout=30) as db:
         return db.execute("SELECT COUNT(*) FROM checkpoints").fetchone()[0]
 
 
-def _start(suite: Path, out: Path, env: dict, gate: Path) -> subprocess.Popen:
+def _start(suite: Path, out: Path, env: dict, gate: Path, stderr: Any = subprocess.PIPE) -> subprocess.Popen:
     gate.touch()
     command = [*SYNBENCH, "run", str(suite), "--out", str(out), "--workers", "2", "--quiet"]
     process = subprocess.Popen(
@@ -138,14 +154,14 @@ def _start(suite: Path, out: Path, env: dict, gate: Path) -> subprocess.Popen:
         cwd=REPO,
         env=env,
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
+        stderr=stderr,
         text=True,
         start_new_session=True,
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         if process.poll() is not None:
-            pytest.fail(f"the run ended before the signal: {process.stderr.read()}")
+            pytest.fail(f"the run ended before the signal: {process.stderr.read() if process.stderr else ''}")
         if (out / "synbench.db").exists():
             try:
                 if _stored_checkpoints(out) >= 2:  # both workers hold at their first checkpoint
@@ -178,7 +194,7 @@ def test_killing_the_parent_stops_every_worker_and_a_resume_equals_an_uninterrup
     process = _start(suite, out, env, gate)
     before = _stored_checkpoints(out)
     os.kill(process.pid, sig)  # the parent only: its workers must notice by themselves
-    _, stderr = process.communicate(timeout=60)
+    _, stderr = _ended(process, f"{sig.name} reached it")
     expected = {signal.SIGKILL: -signal.SIGKILL, signal.SIGTERM: 143, signal.SIGINT: 130}[sig]
     assert process.returncode == expected, stderr
     if sig != signal.SIGKILL:
@@ -193,3 +209,22 @@ def test_killing_the_parent_stops_every_worker_and_a_resume_equals_an_uninterrup
     resumed = run_cli("run", str(suite), "--out", str(out), "--workers", "2", "--quiet", env=env)
     assert resumed.returncode == 0, resumed.stderr
     assert _run_metrics(out) == straight
+
+
+@pytest.mark.slow
+def test_sigusr1_prints_every_threads_stack_and_the_run_goes_on(setup, tmp_path):
+    suite, gate, env = setup
+    log = tmp_path / "stderr.txt"
+    with log.open("w") as stderr:
+        process = _start(suite, tmp_path / "asked", env, gate, stderr=stderr)
+        os.kill(process.pid, signal.SIGUSR1)
+        deadline = time.monotonic() + 60
+        while "Current thread 0x" not in log.read_text() and process.poll() is None:
+            assert time.monotonic() < deadline, "no stacks within 60 s of SIGUSR1"
+            time.sleep(0.05)
+        assert process.poll() is None, "SIGUSR1 ended the run"
+        gate.unlink()  # the run then finishes as usual
+        assert process.wait(timeout=120) == 0, log.read_text()
+    text = log.read_text()
+    assert "Current thread 0x" in text and "(most recent call first)" in text
+    assert 'synbench/runner.py", line' in text  # the main thread, relaying the cells' messages

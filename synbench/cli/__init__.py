@@ -99,6 +99,15 @@ def _terminate_on_sigterm() -> None:
         signal.signal(signal.SIGTERM, stop)
 
 
+def _stacks_on_sigusr1() -> None:
+    """``kill -USR1 PID`` prints every thread's Python stack to stderr; the run goes on (a seeming hang)."""
+    import faulthandler
+    import signal
+
+    if hasattr(signal, "SIGUSR1") and threading.current_thread() is threading.main_thread():
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
 def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
     """Ctrl-C: stop worker processes and exit at once (130); finished cells and checkpoints are stored.
 
@@ -130,6 +139,7 @@ def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point: run the app; print user errors cleanly with exit code 2."""
     _terminate_on_sigterm()
+    _stacks_on_sigusr1()
     try:
         if argv is None or argv[:1] not in (["--help"], ["--version"]):
             _add_plugin_commands()
