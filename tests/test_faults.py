@@ -7,6 +7,7 @@ a resumed run finish.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -134,9 +135,10 @@ def _ended(process: subprocess.Popen, after: str, timeout: float = 60) -> tuple[
     try:
         return process.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        os.kill(process.pid, signal.SIGUSR1)
-        time.sleep(2)
-        os.killpg(process.pid, signal.SIGKILL)
+        with contextlib.suppress(ProcessLookupError):  # it may end just now
+            os.kill(process.pid, signal.SIGUSR1)
+            time.sleep(2)
+            os.killpg(process.pid, signal.SIGKILL)
         _, stderr = process.communicate()
         pytest.fail(f"the run had not ended {timeout:g} s after {after}; its threads then:\n{stderr}")
 
