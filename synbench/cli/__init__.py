@@ -101,11 +101,16 @@ def _terminate_on_sigterm() -> None:
 
 def _stacks_on_sigusr1() -> None:
     """``kill -USR1 PID`` prints every thread's Python stack to stderr; the run goes on (a seeming hang)."""
+    import contextlib
     import faulthandler
     import signal
 
-    if hasattr(signal, "SIGUSR1") and threading.current_thread() is threading.main_thread():
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+    if not hasattr(signal, "SIGUSR1") or threading.current_thread() is not threading.main_thread():
+        return
+    # the process's own stderr (sys.stderr may be a stream without a descriptor, e.g. captured); with no
+    # stderr at all (pythonw) or no descriptor there is no dump
+    with contextlib.suppress(AttributeError, OSError, ValueError):
+        faulthandler.register(signal.SIGUSR1, file=sys.__stderr__, all_threads=True)
 
 
 def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
