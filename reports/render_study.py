@@ -160,13 +160,17 @@ def _clock(text: str) -> float:
     return seconds
 
 
+TIME_REPORT = "Command being timed:"
+"""The first line of a ``/usr/bin/time -v`` report; a log without it has no report (a killed run)."""
+
+
 def parse_time_log(text: str) -> Timing:
     """The ``/usr/bin/time -v`` block of a run's log (the last one, if it was resumed in one log).
 
     Raises:
         ValueError: when the log has no complete block (the run is still going, or was not timed).
     """
-    blocks = text.split("Command being timed:")
+    blocks = text.split(TIME_REPORT)
     if len(blocks) < 2:
         raise ValueError("no `/usr/bin/time -v` report in the log: has the run finished?")
     block = blocks[-1]
@@ -199,12 +203,13 @@ def parse_time_logs(texts: Sequence[str]) -> tuple[Timing | None, int]:
     """
     timings, missing = [], 0
     for number, text in enumerate(texts, start=1):
+        if TIME_REPORT not in text:
+            missing += 1
+            continue
         try:
             timings.append(parse_time_log(text))
-        except ValueError as exc:
-            if "incomplete" in str(exc):
-                raise ValueError(f"{exc} (log {number} of {len(texts)})") from None
-            missing += 1
+        except ValueError as exc:  # a report cut short
+            raise ValueError(f"{exc} (log {number} of {len(texts)})") from None
     if not timings:
         return None, missing
     if len(timings) == 1:
