@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from synbench.metric_table import RunMetricDefinition, run_definitions_from_dicts
-from synbench.metrics import stats
+from synbench.metrics import exact, stats
 from synbench.store import Store
 from synbench.studies import build_studies
 from synbench.synergy_analysis import is_degenerate
@@ -57,6 +57,7 @@ def _comparisons(
                 "hedges_g": None,
                 "warning": None,
                 "holm_group": group,
+                "p_min_exact": None,
             }
             if len(xa) >= 2 and len(xb) >= 2:
                 with warnings.catch_warnings():
@@ -68,6 +69,7 @@ def _comparisons(
                     statistic=_num(c.statistic),
                     hedges_g=_num(c.hedges_g),
                     warning=c.warning,
+                    p_min_exact=_num(c.p_min_exact),
                 )
             else:
                 entry["warning"] = "needs at least 2 seeds per algorithm"
@@ -162,6 +164,8 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
     for label in dict.fromkeys(c["agent_label"] for c in cell_entries):
         members = [c for c in cell_entries if c["agent_label"] == label]
         tables.append(_table(label, members, definitions, test))
+    studies = build_studies(cell_entries, [d.as_dict() for d in definitions])
+    multiplicity = adjust_study_families(tables, studies)
     return {
         "schema": REPORT_SCHEMA,
         "schema_version": REPORT_SCHEMA_VERSION,
@@ -174,9 +178,49 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         "metrics": [d.as_dict() for d in definitions],
         "checkpoint_metrics": checkpoint_metrics,
         "tables": tables,
-        "studies": build_studies(cell_entries, [d.as_dict() for d in definitions]),
+        "studies": studies,
+        "multiplicity": multiplicity,
         "cells": cell_entries,
     }
+
+
+STUDY_ADJUSTMENT = "holm"
+"""How a report adjusts each of its families of tests (:func:`synbench.metrics.exact.adjust`)."""
+
+STUDY_FAMILIES = {
+    "main": "every comparison between algorithms on the leaderboard columns of every table, and every "
+    "trend along a sweep (the tests the report's Summary reads)",
+    "extra": "every comparison between algorithms on the extra columns of every table",
+}
+"""The report's declared families of tests: each p-value is adjusted with the others of its family."""
+
+
+def adjust_study_families(tables: list[dict[str, Any]], studies: list[dict[str, Any]]) -> dict[str, Any]:
+    """Adjust every p-value of the report across its family (:data:`STUDY_FAMILIES`), in place.
+
+    Each comparison gets ``p_study`` (its family: ``main`` for a leaderboard column, ``extra`` for an extra
+    column) beside its within-table ``p_holm``; each sweep trend gets ``p_study`` in ``main``. A test with
+    no p-value stays ``None`` and does not count in its family's size.
+
+    Returns:
+        ``{"method", "families": {name: {"description", "size"}}}``: what the report adjusted over.
+    """
+    members: dict[str, list[tuple[dict[str, Any], str]]] = {name: [] for name in STUDY_FAMILIES}
+    for table in tables:
+        for comparison in table["comparisons"]:
+            family = "main" if comparison.get("holm_group", "columns") == "columns" else "extra"
+            members[family].append((comparison, "p_value"))
+    for study in studies:
+        for trend in study.get("trends", []):
+            members["main"].append((trend, "p"))
+    families = {}
+    for name, entries in members.items():
+        p = np.array([np.nan if e[key] is None else e[key] for e, key in entries], dtype=float)
+        adjusted = exact.adjust(p, STUDY_ADJUSTMENT) if p.size else p
+        for (entry, _), value in zip(entries, adjusted, strict=True):
+            entry["p_study"] = _num(value)
+        families[name] = {"description": STUDY_FAMILIES[name], "size": int(np.count_nonzero(~np.isnan(p)))}
+    return {"method": STUDY_ADJUSTMENT, "families": families}
 
 
 PER_ENERGY = "performance_energy"

@@ -8,9 +8,10 @@
   index, performance-energy and the gait phase index.
 
 A sweep over a numeric parameter also carries ``trends``: per algorithm and metric (SEA, performance),
-Spearman's rank correlation of the cells' values with the parameter's value, its two-sided p-value and
-the number of cells (each seed one point), so a report can say in one line whether SEA rises along the
-sweep.
+Spearman's rank correlation of the cells' values with the parameter's value, its exact two-sided
+permutation p-value (:mod:`synbench.metrics.exact`), the smallest p the design can give and the number of
+cells (each seed one point), so a report can say in one line whether SEA rises along the sweep. The
+report adjusts these p-values with its other tests as one family (:func:`synbench.leaderboard.build_report`).
 
 A study appears only where it applies. Every value is a summary over seeds (mean, sd, n, values) like the
 leaderboards', and every number comes from the same store, so all formats show the same figures.
@@ -28,6 +29,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+
+from synbench.metrics import exact
 
 REGIONS = ("optimal", "redundant", "underperformed", "unfit")
 
@@ -56,26 +59,25 @@ def _is_number(value: Any) -> bool:
 
 
 def spearman_trend(x: Sequence[float], y: Sequence[float | None]) -> dict[str, Any] | None:
-    """Spearman's ρ of y on x over the pairs with a finite y, two-sided p and n.
+    """Spearman's ρ of y on x over the pairs with a finite y, its exact two-sided p, n and the design's p_min.
+
+    The p-value is a permutation p (:func:`synbench.metrics.exact.spearman_trend`): over every distinct
+    arrangement of the swept values against the cells' values where they number at most
+    :data:`~synbench.metrics.exact.MAX_EXACT` (3 levels × 3 seeds: 1,680), otherwise over seeded random
+    permutations. ``p_min`` is the smallest p-value the design can give (3 × 3: 2/1680 ≈ 0.0012).
 
     Args:
         x: the swept parameter's value of each cell, (N,).
         y: the metric of each cell, (N,); ``None`` or non-finite entries are left out.
 
     Returns:
-        ``{"rho", "p", "n"}``, or ``None`` with fewer than 3 pairs, fewer than 2 distinct x, or a
-        constant y (ρ undefined).
+        ``{"rho", "p", "n", "method", "p_min"}``, or ``None`` with fewer than 3 pairs, fewer than 2 distinct
+        x, or a constant y (ρ undefined).
     """
-    pairs = [(float(a), float(b)) for a, b in zip(x, y, strict=True) if b is not None and math.isfinite(b)]
-    if len(pairs) < 3 or len({a for a, _ in pairs}) < 2 or len({b for _, b in pairs}) < 2:
+    test = exact.spearman_trend(x, y)
+    if test is None:
         return None
-    from scipy import stats as scipy_stats  # here, not at import: `import synbench` stays light
-
-    result = scipy_stats.spearmanr([a for a, _ in pairs], [b for _, b in pairs])
-    rho, p = float(result.statistic), float(result.pvalue)
-    if not (math.isfinite(rho) and math.isfinite(p)):
-        return None
-    return {"rho": rho, "p": p, "n": len(pairs)}
+    return {"rho": test.statistic, "p": test.p, "n": test.n, "method": test.method, "p_min": test.p_min}
 
 
 def _trends(members: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:

@@ -191,7 +191,7 @@ def test_compare_rejects_bad_input(a, b, test, match):
 
 
 def test_tests_constant():
-    assert st.TESTS == ("welch", "student", "mannwhitney")
+    assert st.TESTS == ("welch", "student", "mannwhitney", "permutation")
 
 
 # ----------------------------------------------------------------------------------------------- holm
@@ -225,13 +225,18 @@ def test_holm_rejects_bad_input():
 # ---------------------------------------------------------------------------------------- module rules
 
 
-def test_stats_module_imports_only_numpy_scipy_stdlib():
-    tree = ast.parse(inspect.getsource(st))
+@pytest.mark.parametrize("module", ["synbench.metrics.stats", "synbench.metrics.exact"])
+def test_stats_modules_import_only_numpy_scipy_stdlib_and_their_package(module):
+    """The statistics import numpy, scipy, the standard library and their own package's modules, no more."""
+    import importlib
+
+    tree = ast.parse(inspect.getsource(importlib.import_module(module)))
     names: set[str] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names.update(alias.name.split(".")[0] for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and node.module:
-            names.add(node.module.split(".")[0])
-    assert names <= {"numpy", "scipy", "__future__", "math", "numbers", "warnings", "dataclasses", "typing"}
+            names.add("synbench.metrics" if node.module == "synbench.metrics" else node.module.split(".")[0])
+    stdlib = {"__future__", "math", "numbers", "warnings", "dataclasses", "typing", "itertools"}
+    assert names <= {"numpy", "scipy", "synbench.metrics", *stdlib}
     assert isinstance(st.DIRECTIONS, dict)

@@ -220,7 +220,10 @@ def test_a_numeric_sweep_carries_the_spearman_trend_of_sea_and_performance(repor
         trends["sea"]["rho"] == pytest.approx(stats.spearmanr(dof, sea).statistic) and trends["sea"]["n"] == 8
     )
     assert trends["sea"]["rho"] > 0.97  # monotone in dof; below 1 only by the ties between seeds
-    assert trends["sea"]["p"] == pytest.approx(stats.spearmanr(dof, sea).pvalue)
+    # exact over the 8! / (2!)^4 = 2,520 arrangements of 4 levels × 2 seeds; this one is the most extreme
+    assert trends["sea"]["method"] == "exact"
+    assert trends["sea"]["p"] == pytest.approx(2 / 2520) == trends["sea"]["p_min"]
+    assert stats.spearmanr(dof, sea).pvalue < trends["sea"]["p_min"] / 20  # the t-approximation's p
     assert trends["performance"]["rho"] == pytest.approx(stats.spearmanr(dof, rms).statistic)
 
 
@@ -244,7 +247,11 @@ def test_markdown_opens_with_contents_summary_and_studies_then_each_configuratio
     assert "- [arm2d: SEA and performance along dof](#arm2d-sea-and-performance-along-dof)" in text
     assert "[arm2d\\[dof=2\\]](#arm2ddof2)" in text and "[FC-gallop](#fc-gallop)" in text
     summary = text.split("## Summary\n", 1)[1].split("\n## ", 1)[0]
-    assert "sac: SEA rises along dof (Spearman ρ = 0.98, p = " in summary
+    assert (
+        "sac: SEA rises along dof (Spearman ρ = 0.98, exact p = 7.9e-04 (adjusted 0.0024; smallest possible "
+        "7.9e-04), n = 8 cells)." in summary
+    )
+    assert "after Holm's adjustment across the report's 3 main tests (comparisons and trends)" in summary
     assert (
         "Arm3D-line, RMS error: sac better, 0.0205 ± 7.07e-04 m vs 0.0405 ± 7.07e-04 m (pd); p = " in summary
     )

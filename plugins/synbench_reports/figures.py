@@ -22,6 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from synbench import RolloutBatch, TrackedPoint, region
+from synbench_reports.tables import adjusted_p
 
 Report = Mapping[str, Any]
 REGIONS = ("optimal", "redundant", "underperformed", "unfit")
@@ -268,9 +269,9 @@ def training_curves(report: Report, label: str) -> Figure | None:
 
 def _p_text(table: Mapping[str, Any], metric: str) -> str:
     lines = [
-        f"{c['a']} vs {c['b']}: p = {c['p_value']:.2g} ({c['p_holm']:.2g})"
+        f"{c['a']} vs {c['b']}: p = {c['p_value']:.2g} ({adjusted_p(c):.2g})"
         for c in table["comparisons"]
-        if c["metric"] == metric and _finite(c["p_value"]) and _finite(c["p_holm"])
+        if c["metric"] == metric and _finite(c["p_value"]) and _finite(adjusted_p(c))
     ]
     return "\n".join(lines)
 
@@ -278,8 +279,9 @@ def _p_text(table: Mapping[str, Any], metric: str) -> str:
 def run_bars(report: Report, label: str) -> Figure | None:
     """Bars of each leaderboard column (FSA, DSA, SEA, final performance, energy, ...) per algorithm.
 
-    Error bars are the sd over seeds; each panel is annotated with the comparison p-values (Holm-adjusted
-    in brackets) of its metric (thesis Figs. 2.13, 2.14). Columns without any value are left out.
+    Error bars are the sd over seeds; each panel is annotated with the comparison p-values (adjusted across
+    the report's family in brackets) of its metric (thesis Figs. 2.13, 2.14). Columns without any value are
+    left out.
     None for a table of one algorithm: one bar per panel compares nothing, and the leaderboard table
     already holds its values.
     """
@@ -312,7 +314,7 @@ def run_bars(report: Report, label: str) -> Figure | None:
         note = _p_text(table, column)
         if note:
             _set_title(ax, note, 7)
-    _set_suptitle(fig, f"{label}: run-level metrics (mean ± sd over seeds; p, Holm-adjusted)", 10)
+    _set_suptitle(fig, f"{label}: run-level metrics (mean ± sd over seeds; p, family-adjusted)", 10)
     return fig
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from synbench_reports.tables import (
+    ADJUSTED_IN_BRACKETS,
     best_rows,
     column_title,
     comparison_rows,
@@ -116,7 +117,7 @@ def render_html(report: Mapping[str, Any], store_root: Path | None = None) -> st
     if suite.get("thesis"):
         out.append(f"<p>Thesis: {escape(str(suite['thesis']))}</p>")
     out.append(
-        f"<p>Profile: {profile}; test: {test} (Holm-adjusted p in brackets). "
+        f"<p>Profile: {profile}; test: {test} ({ADJUSTED_IN_BRACKETS}). "
         "Values are mean ± sd over seeds; the best mean of each column is bold (never a degenerate value, "
         "marked †).</p>"
     )

@@ -8,6 +8,7 @@ from typing import Any, TextIO
 
 from synbench_reports.escaping import csv_cell, markdown, one_line, terminal
 from synbench_reports.tables import (
+    ADJUSTED_IN_BRACKETS,
     best_rows,
     column_title,
     comparison_rows,
@@ -110,7 +111,7 @@ class RichReporter:
         suite = report["suite"]["suite"]
         console.print(
             f"[bold]{escape(suite['name'])}[/] — profile {escape(report['suite'].get('profile') or '-')}, "
-            f"{escape(report['test'])} test (Holm-adjusted in brackets)",
+            f"{escape(report['test'])} test ({ADJUSTED_IN_BRACKETS})",
             highlight=False,
         )
         variability = variability_note(report)
@@ -169,7 +170,7 @@ class MarkdownReporter:
         ]
         stream.write(
             f"# {markdown(suite['name'])}\n\nProfile: {markdown(report['suite'].get('profile') or '-')}; "
-            f"test: {markdown(report['test'])} (Holm-adjusted p in brackets). "
+            f"test: {markdown(report['test'])} ({ADJUSTED_IN_BRACKETS}). "
             "Values are mean ± sd over seeds.\n\n## Contents\n\n"
         )
         for title, anchor in contents:

@@ -90,8 +90,20 @@ def best_rows(table: Mapping[str, Any], column: str) -> set[int]:
     return {i for i, m in means if m == best}
 
 
+ADJUSTED_IN_BRACKETS = "p Holm-adjusted across the report's family of tests in brackets"
+"""How every report says what the bracketed p-values are (``p_study``, :func:`adjusted_p`)."""
+
+
+def adjusted_p(test: Mapping[str, Any]) -> float | None:
+    """A comparison's or trend's p-value adjusted across the report's family (``p_study``).
+
+    A report written before families were declared has none; its within-table Holm value stands in.
+    """
+    return test.get("p_study", test.get("p_holm"))
+
+
 def comparison_rows(table: Mapping[str, Any]) -> list[list[str]]:
-    """One row per algorithm pair: ``a vs b`` then the p-value of each column (Holm-adjusted in brackets)."""
+    """One row per algorithm pair: ``a vs b`` then each column's p-value (family-adjusted in brackets)."""
     pairs: dict[tuple[str, str], dict[str, Any]] = {}
     for c in table["comparisons"]:
         pairs.setdefault((c["a"], c["b"]), {})[c["metric"]] = c
@@ -103,7 +115,7 @@ def comparison_rows(table: Mapping[str, Any]) -> list[list[str]]:
             if c is None or c["p_value"] is None:
                 cells.append("n/a")
             else:
-                cells.append(f"{fmt(c['p_value'], 2)} ({fmt(c['p_holm'], 2)})")
+                cells.append(f"{fmt(c['p_value'], 2)} ({fmt(adjusted_p(c), 2)})")
         rows.append(cells)
     return rows
 
@@ -198,9 +210,19 @@ def trend_lines(report: Mapping[str, Any]) -> list[str]:
                 label = next((c["label"] for c in study["columns"] if c["key"] == "performance"), label)
             lines.append(
                 f"{study['agent']}, {trend['algorithm']}: {label} {way} along {study['param']} "
-                f"(Spearman ρ = {fmt(trend['rho'], 2)}, p = {fmt(trend['p'], 2)}, n = {trend['n']} cells)."
+                f"(Spearman ρ = {fmt(trend['rho'], 2)}, {_trend_p(trend)}, n = {trend['n']} cells)."
             )
     return lines
+
+
+def _trend_p(trend: Mapping[str, Any]) -> str:
+    """``exact p = … (family-adjusted …; smallest possible …)`` of one trend; a report of old has less."""
+    if "method" not in trend:  # a report written before the exact tests: scipy's approximation
+        return f"p = {fmt(trend['p'], 2)}"
+    word = "exact p" if trend["method"] == "exact" else "permutation p"
+    parts = [f"adjusted {fmt(adjusted_p(trend), 2)}"] if adjusted_p(trend) is not None else []
+    parts.append(f"smallest possible {fmt(trend['p_min'], 2)}")
+    return f"{word} = {fmt(trend['p'], 2)} ({'; '.join(parts)})"
 
 
 def comparison_lines(report: Mapping[str, Any]) -> list[str]:
@@ -219,7 +241,7 @@ def comparison_lines(report: Mapping[str, Any]) -> list[str]:
             if c["p_value"] >= SIGNIFICANCE:
                 continue
             low += 1
-            low_holm += c["p_holm"] is not None and c["p_holm"] < SIGNIFICANCE
+            low_holm += adjusted_p(c) is not None and adjusted_p(c) < SIGNIFICANCE
             a, b = rows[c["a"]]["metrics"][c["metric"]], rows[c["b"]]["metrics"][c["metric"]]
             direction = table["directions"].get(c["metric"])
             a_ahead = a["mean"] < b["mean"] if direction == "lower" else a["mean"] > b["mean"]
@@ -230,7 +252,7 @@ def comparison_lines(report: Mapping[str, Any]) -> list[str]:
                 f"{table['agent']}, {label}: {ahead[0]} {word}, "
                 f"{_with_unit(report, c['metric'], mean_sd(ahead[1]))} vs "
                 f"{_with_unit(report, c['metric'], mean_sd(behind[1]))} ({behind[0]}); "
-                f"p = {fmt(c['p_value'], 2)} (Holm {fmt(c['p_holm'], 2)})."
+                f"p = {fmt(c['p_value'], 2)} (adjusted {fmt(adjusted_p(c), 2)})."
             )
     if total == 0:
         one = all(len(t["rows"]) < 2 for t in report["tables"])
@@ -243,9 +265,17 @@ def comparison_lines(report: Mapping[str, Any]) -> list[str]:
     else:
         lines.append(
             f"{low} of {total} comparisons between algorithms have p < {SIGNIFICANCE:g} ({low_holm} after "
-            "Holm's adjustment within each table); every p-value is in its configuration's table."
+            f"{_family_words(report)}); every p-value is in its configuration's table."
         )
     return lines
+
+
+def _family_words(report: Mapping[str, Any]) -> str:
+    """How the report adjusted its main family, e.g. ``Holm's adjustment across the report's 23 tests``."""
+    main = (report.get("multiplicity") or {}).get("families", {}).get("main")
+    if main is None:
+        return "Holm's adjustment within each table"
+    return f"Holm's adjustment across the report's {main['size']} main tests (comparisons and trends)"
 
 
 def summary_lines(report: Mapping[str, Any]) -> list[str]:

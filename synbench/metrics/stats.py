@@ -2,8 +2,10 @@
 
 - :func:`summary`: mean, sd (ddof 1), n and a percentile-bootstrap CI of the mean, drawn only from the
   :class:`numpy.random.Generator` passed in (never global randomness).
-- :func:`compare`: Welch's t-test (default), Student's t-test or Mann-Whitney U, with Hedges' g and a
-  small-sample warning when a group has n < 5 (the thesis used 5 and 3 seeds per cell).
+- :func:`compare`: Welch's t-test (default), Student's t-test, Mann-Whitney U or an exact permutation test
+  of the difference of means (:mod:`synbench.metrics.exact`), with Hedges' g, the smallest p-value an exact
+  test of these group sizes can give, and a small-sample warning when a group has n < 5 (the thesis used 5
+  and 3 seeds per cell).
 - :func:`holm`: Holm-Bonferroni adjusted p-values within one table.
 
 Invalid input raises :class:`ValueError` naming the argument and the expected shape. This module imports
@@ -21,6 +23,8 @@ from typing import Any
 import numpy as np
 from scipy import stats as _sps
 
+from synbench.metrics import exact
+
 __all__ = [
     "DIRECTIONS",
     "TESTS",
@@ -28,11 +32,12 @@ __all__ = [
     "SmallSampleWarning",
     "Summary",
     "compare",
+    "exact_p_min",
     "holm",
     "summary",
 ]
 
-TESTS: tuple[str, ...] = ("welch", "student", "mannwhitney")
+TESTS: tuple[str, ...] = ("welch", "student", "mannwhitney", "permutation")
 """Names accepted by :func:`compare`'s ``test`` argument."""
 
 DIRECTIONS: dict[str, str] = {}
@@ -73,7 +78,8 @@ class Comparison:
 
     Attributes:
         test: the test used, one of :data:`TESTS`.
-        statistic: t (a − b) for the t-tests; U of sample ``a`` for Mann-Whitney.
+        statistic: t (a − b) for the t-tests; U of sample ``a`` for Mann-Whitney; x̄_a − x̄_b for the
+            permutation test.
         p_value: two-sided p-value.
         hedges_g: Hedges' g of a − b (bias-corrected standardized mean difference).
         n_a: size of ``a``.
@@ -82,6 +88,9 @@ class Comparison:
         mean_b: mean of ``b``.
         small_sample: True when either group has n < 5.
         warning: a sentence about the low power when ``small_sample``, else None.
+        p_min_exact: the smallest two-sided p-value an exact permutation test of these group sizes can
+            give, 2 / C(n_a + n_b, n_a) (3 vs 3: 0.1): what the design could show at best, whatever the
+            test (a t-test's smaller p there rests on its normality assumption alone).
     """
 
     test: str
@@ -94,6 +103,12 @@ class Comparison:
     mean_b: float
     small_sample: bool
     warning: str | None
+    p_min_exact: float = math.nan
+
+
+def exact_p_min(n_a: int, n_b: int) -> float:
+    """2 / C(n_a + n_b, n_a), capped at 1: the smallest two-sided p of an exact two-group permutation test."""
+    return min(1.0, 2.0 / math.comb(int(n_a) + int(n_b), int(n_a)))
 
 
 def _sample(x: Any, name: str, min_n: int) -> np.ndarray:
@@ -173,9 +188,11 @@ def compare(a: Any, b: Any, test: str = "welch") -> Comparison:
 
     ``welch`` is :func:`scipy.stats.ttest_ind` with ``equal_var=False``, ``student`` with
     ``equal_var=True``, ``mannwhitney`` is :func:`scipy.stats.mannwhitneyu` with
-    ``alternative="two-sided"`` (scipy's default method). The effect size is Hedges' g of a − b: Cohen's d
-    with the pooled sd (ddof 1) times J = 1 − 3 / (4(n_a + n_b) − 9); a positive g means a > b. Neither
-    direction is "better" here: read it with the metric's own direction.
+    ``alternative="two-sided"`` (scipy's default method), ``permutation`` is
+    :func:`synbench.metrics.exact.two_sample` (the difference of means over every split of the pooled
+    values into groups of these sizes; its statistic is x̄_a − x̄_b). The effect size is Hedges' g of a − b:
+    Cohen's d with the pooled sd (ddof 1) times J = 1 − 3 / (4(n_a + n_b) − 9); a positive g means a > b.
+    Neither direction is "better" here: read it with the metric's own direction.
 
     Degenerate t-tests (both groups constant, where scipy gives nan): equal constants give
     ``statistic = 0`` and ``p_value = 1.0``, and ``hedges_g = 0``; different constants give
@@ -206,6 +223,9 @@ def compare(a: Any, b: Any, test: str = "welch") -> Comparison:
     if test == "mannwhitney":
         res = _sps.mannwhitneyu(x, y, alternative="two-sided")
         statistic, p_value = float(res.statistic), float(res.pvalue)
+    elif test == "permutation":
+        permuted = exact.two_sample(x, y)
+        statistic, p_value = permuted.statistic, permuted.p
     elif np.all(x == x[0]) and np.all(y == y[0]):
         diff = mean_a - mean_b
         statistic = 0.0 if diff == 0.0 else math.copysign(math.inf, diff)
@@ -233,6 +253,7 @@ def compare(a: Any, b: Any, test: str = "welch") -> Comparison:
         mean_b=mean_b,
         small_sample=small,
         warning=message,
+        p_min_exact=exact_p_min(n_a, n_b),
     )
 
 
