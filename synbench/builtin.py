@@ -20,7 +20,7 @@ METRIC_ORDER = (
     *(_BY_NAME[name] for name in ("energy", "energy_ref", "energy_index")),
     SURFACE_AREA,
     SPATIAL_SURFACE_AREA,
-    *(_BY_NAME[name] for name in ("ucm", "ucm_z")),
+    *(_BY_NAME[name] for name in ("ucm", "ucm_z", "ucm_z0", "ucm_excess")),
     *(_BY_NAME[name] for name in ("window_error", "joint_correlation", "gait_phase", "return")),
     FLAGGED,
     WINDOW_LENGTH,

@@ -302,10 +302,27 @@ class GaitPhase:
         return float(np.mean(r))
 
 
+_LAST_UCM: list[tuple[RolloutBatch, AgentInfo, EvaluationSettings, ucm.UCMResult | None]] = []
+
+
 def ucm_of_checkpoint(
     batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings
 ) -> ucm.UCMResult | None:
-    """The UCM analysis of a checkpoint's synergy window, or ``None`` where it does not apply.
+    """:func:`ucm_analysis_of_checkpoint`, computed once per checkpoint however many UCM metrics ask for it.
+
+    Remembers only the latest checkpoint, as :func:`synbench.synergy_analysis.checkpoint_analysis` does.
+    """
+    if _LAST_UCM and _LAST_UCM[0][0] is batch and _LAST_UCM[0][1] == agent and _LAST_UCM[0][2] == settings:
+        return _LAST_UCM[0][3]
+    result = ucm_analysis_of_checkpoint(batch, agent, settings)
+    _LAST_UCM[:] = [(batch, agent, settings, result)]
+    return result
+
+
+def ucm_analysis_of_checkpoint(
+    batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings
+) -> ucm.UCMResult | None:
+    """The UCM analysis of a checkpoint's synergy window, with its shuffled-trials surrogate, or ``None``.
 
     Trial r's joint angles at window step t are ``qpos[r, t + 1]`` (the state after step t) and its task
     Jacobian ``task_jacobian[r, t]``, recorded at that state; steps are not peak-aligned, since the arms'
@@ -320,7 +337,9 @@ def ucm_of_checkpoint(
         return None
     start, length = analysis.window
     window = slice(start, start + length)
-    return ucm.ucm_analysis(batch.qpos[:, 1:][:, window], batch.task_jacobian[:, window])
+    return ucm.ucm_analysis(
+        batch.qpos[:, 1:][:, window], batch.task_jacobian[:, window], shuffles=ucm.SHUFFLES
+    )
 
 
 @dataclass(frozen=True)
@@ -362,6 +381,50 @@ class UCMSynergyIndexZ:
         return result.delta_v_z
 
 
+@dataclass(frozen=True)
+class UCMSynergyIndexZ0:
+    """ΔVz₀ = ΔVz − ½ ln(d_UCM/d_ORT): 0 for isotropic scatter at every d, so comparable across DOF."""
+
+    name: str = "ucm_z0"
+    direction: Direction = "higher"
+    unit: str = ""
+    description: str = (
+        "UCM index comparable across DOF: ½ ln((V_UCM/d_UCM)/(V_ORT/d_ORT)) = ΔVz − ½ ln(d_UCM/d_ORT), 0 for "
+        "isotropic scatter whatever the dimensions"
+    )
+    label: str = "ΔVz₀ (UCM)"
+    run_level: tuple[RunLevel, ...] = _extra("ucm_z0")
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """ΔVz₀; ``None`` where ΔV is not applicable or sits at a bound."""
+        result = ucm_of_checkpoint(batch, agent, settings)
+        if result is None or not np.isfinite(result.delta_v_z0):
+            return None
+        return result.delta_v_z0
+
+
+@dataclass(frozen=True)
+class UCMCovariation:
+    """ΔV − ΔV_shuffled: what the covariation between joints adds to ΔV (the shuffled-trials control)."""
+
+    name: str = "ucm_excess"
+    direction: Direction = "higher"
+    unit: str = ""
+    description: str = (
+        f"ΔV minus the mean ΔV of {ucm.SHUFFLES} shuffled-trials surrogates (each joint's trajectory given "
+        "to another rollout, independently per joint): 0 when the joints do not covary"
+    )
+    label: str = "ΔV − shuffled (UCM)"
+    run_level: tuple[RunLevel, ...] = _extra("ucm_excess")
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """ΔV − ΔV_shuffled; ``None`` where ΔV is not applicable."""
+        result = ucm_of_checkpoint(batch, agent, settings)
+        if result is None or not np.isfinite(result.delta_v_excess):
+            return None
+        return result.delta_v_excess
+
+
 STANDARD_METRICS = (
     Performance(),
     WindowError(),
@@ -375,5 +438,7 @@ STANDARD_METRICS = (
     GaitPhase(),
     UCMSynergyIndex(),
     UCMSynergyIndexZ(),
+    UCMSynergyIndexZ0(),
+    UCMCovariation(),
 )
 """The standard metrics (synbench.builtin registers them in leaderboard-column order)."""

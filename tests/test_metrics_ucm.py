@@ -199,3 +199,75 @@ def test_the_z_form_is_not_applicable_at_a_bound():
     batch = _batch(jac, qpos)
     assert UCMSynergyIndex().compute(batch, info, settings) == pytest.approx(3.0, abs=1e-9)
     assert UCMSynergyIndexZ().compute(batch, info, settings) is None
+
+
+# --- ΔVz₀ (comparable across DOF) and the shuffled-trials surrogate -------------------------------------
+
+
+def _isotropic(d: int, e: int, steps: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """2d trials at ±c along each joint axis (sample covariance exactly ∝ I), a random full-rank J (e, d)."""
+    rng = np.random.default_rng(d)
+    deviations = np.concatenate([0.01 * np.eye(d), -0.01 * np.eye(d)])  # (2d, d)
+    qpos = np.repeat(deviations[:, None, :], steps, axis=1)
+    jac = np.broadcast_to(rng.normal(size=(e, d)), (2 * d, steps, e, d)).copy()
+    return qpos, jac
+
+
+@pytest.mark.parametrize(("d", "e"), [(3, 2), (4, 2), (6, 2), (8, 2), (7, 3), (5, 1)])
+def test_isotropic_scatter_gives_zero_for_the_dof_free_index_at_every_d(d, e):
+    result = ucm.ucm_analysis(*_isotropic(d, e))
+    assert (result.d_ucm, result.d_ort) == (d - e, e)
+    assert result.delta_v == pytest.approx(0.0, abs=1e-12)
+    assert result.delta_v_z0 == pytest.approx(0.0, abs=1e-12)
+    # ΔVz reads the dimensions, not the scatter: ½ ln(d_UCM/d_ORT) (0.35 and 0.55 for a planar 6/8-DOF arm)
+    assert result.delta_v_z == pytest.approx(0.5 * math.log((d - e) / e), abs=1e-12)
+    assert ucm.null_offset(d - e, e) == pytest.approx(result.delta_v_z)
+
+
+def test_the_dof_free_index_is_the_log_ratio_of_per_dimension_variances():
+    n, o1, _ = bases(MEAN)
+    result = ucm.ucm_analysis(*window(0.02 * A[:, None] * n + 0.01 * B[:, None] * o1))
+    # V_UCM = 4·0.02²/3 over 1 dimension, V_ORT = 4·0.01²/3 over 2: ratio per dimension = 4 / (1/2) = 8
+    assert result.delta_v_z0 == pytest.approx(0.5 * math.log(8.0))
+    assert result.delta_v_z == pytest.approx(0.5 * math.log(4.0))
+
+
+def test_null_space_scatter_of_independent_joints_is_not_covariation():
+    """Joints 2..4 do not move the task point; independent scatter there stays in the UCM when shuffled."""
+    rng = np.random.default_rng(3)
+    trials, steps = 12, 5
+    qpos = np.zeros((trials, steps, 4))
+    qpos[:, :, 1:] = rng.normal(scale=0.01, size=(trials, steps, 3))
+    jac = np.zeros((trials, steps, 1, 4))
+    jac[..., 0, 0] = 1.0  # only joint 0 moves the (1-D) task variable, and it does not vary
+    result = ucm.ucm_analysis(qpos, jac, shuffles=50)
+    assert result.delta_v == pytest.approx(4 / 3)  # all variance in the 3-D null space: the maximum
+    assert result.delta_v_shuffled == pytest.approx(result.delta_v)
+    assert result.delta_v_excess == pytest.approx(0.0, abs=1e-12)
+    assert result.shuffle_p == 1.0  # every surrogate reaches the observed ΔV
+
+
+def test_compensating_joints_are_covariation_that_shuffling_destroys():
+    """Two joints of J = [1, 1] that compensate (q2 = −q1): ΔV at its maximum, the surrogate near 0."""
+    rng = np.random.default_rng(4)
+    trials, steps = 20, 6
+    q1 = rng.normal(scale=0.01, size=(trials, steps))
+    qpos = np.stack([q1, -q1], axis=-1)
+    jac = np.broadcast_to(np.array([[1.0, 1.0]]), (trials, steps, 1, 2)).copy()
+    result = ucm.ucm_analysis(qpos, jac, shuffles=200)
+    assert result.delta_v == pytest.approx(2.0)  # d / d_UCM
+    assert abs(result.delta_v_shuffled) < 0.3  # independent joints of equal variance: isotropic on average
+    assert result.delta_v_excess > 1.7
+    assert result.shuffle_p == pytest.approx(1 / 201)  # no surrogate reaches it
+
+
+def test_the_surrogate_is_seeded_and_keeps_each_joints_variance():
+    rng = np.random.default_rng(5)
+    qpos = rng.normal(scale=0.01, size=(10, 4, 3))
+    jac = np.broadcast_to(jacobian(MEAN), (10, 4, 2, 3)).copy()
+    first = ucm.ucm_analysis(qpos, jac, shuffles=30, seed=7)
+    again = ucm.ucm_analysis(qpos, jac, shuffles=30, seed=7)
+    other = ucm.ucm_analysis(qpos, jac, shuffles=30, seed=8)
+    assert first.delta_v_shuffled == again.delta_v_shuffled != other.delta_v_shuffled
+    assert first.delta_v == other.delta_v  # the observed index does not depend on the shuffles
+    assert math.isnan(ucm.ucm_analysis(qpos, jac).delta_v_shuffled)  # no shuffles asked: none made
