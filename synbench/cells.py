@@ -573,7 +573,7 @@ def _check_variability_env(variability: Variability, env: Any, info: AgentInfo, 
     Motor noise needs finite action bounds; a start-state spread needs the
     :class:`~synbench.capabilities.StartSpread` capability.
     """
-    if variability.kind == "motor_noise":
+    if variability.kind == "motor_noise":  # signal_noise scales with |a|: no range needed
         space = env.action_space
         low, high = getattr(space, "low", None), getattr(space, "high", None)
         bounded = low is not None and high is not None

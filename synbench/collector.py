@@ -29,7 +29,13 @@ from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS, SIGNALS_KEY, Policy
 from synbench.capabilities import StartSpread, capabilities_of, require
 from synbench.errors import SynbenchError
 from synbench.rollout import RolloutBatch
-from synbench.variability import NO_VARIABILITY, Variability, noisy_action, rollout_generator
+from synbench.variability import (
+    NO_VARIABILITY,
+    NOISE_KINDS,
+    Variability,
+    applied_action,
+    rollout_generator,
+)
 
 
 class _Recorder:
@@ -174,8 +180,8 @@ class RolloutCollector:
         if observe is not None:  # a model-based controller reads the plant's state (see api.Policy)
             observe(self.env)
         kind, scale = self.variability.kind, self.variability.scale
-        noisy = kind == "motor_noise"
-        rng = rollout_generator(seed) if kind in ("motor_noise", "policy_sampling") else None
+        noisy = kind in NOISE_KINDS
+        rng = rollout_generator(seed) if noisy or kind == "policy_sampling" else None
         recorder = _Recorder(reset_info, self._readers(self.env), self.required, applied=noisy)
         for _ in range(self.steps):
             if kind == "policy_sampling":
@@ -198,9 +204,9 @@ class RolloutCollector:
         self._spread_set.add(id(env))
 
     def _noisy(self, env: Any, action: np.ndarray, rng: Any) -> np.ndarray:
-        """``motor_noise``'s applied action: ``action`` plus the rollout's noise, clipped to the range."""
+        """A noise kind's applied action: ``action`` plus the rollout's noise, clipped to the range."""
         space = env.action_space
-        return noisy_action(action, float(self.variability.std or 0.0), space.low, space.high, rng)
+        return applied_action(self.variability, action, space.low, space.high, rng)
 
     def _readers(self, env: Any) -> dict[str, Callable[[], Any]]:
         """The capability signals of ``env``, looked up once per env."""
@@ -215,8 +221,8 @@ class RolloutCollector:
             self._extra_envs.append(self.make_env())
         envs = [self.env, *self._extra_envs[: self.rollouts - 1]]
         kind, scale = self.variability.kind, self.variability.scale
-        noisy = kind == "motor_noise"
-        draws = kind in ("motor_noise", "policy_sampling")
+        noisy = kind in NOISE_KINDS
+        draws = noisy or kind == "policy_sampling"
         observations, recorders, rngs = [], [], []
         for r, env in enumerate(envs):
             self._prepare(env)

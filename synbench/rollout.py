@@ -7,7 +7,8 @@ One :class:`RolloutBatch` holds R rollouts of T env steps. Every signal of :data
 ``tracked_point``, ``target`` and ``task_jacobian`` were recorded. Besides the signals: ``action``
 (R, T, A), the raw policy output (drawn from the policy's distribution under ``policy_sampling``);
 ``applied_action`` (R, T, A), the action the env was stepped with where the evaluation adds motor noise
-(``evaluation.variability`` kind ``motor_noise``: ``action`` plus the noise, clipped to the action range),
+(``evaluation.variability`` kinds ``motor_noise`` and ``signal_noise``: ``action`` plus the noise, clipped
+to the action range),
 else ``None`` (the env was stepped with ``action``); and ``reward`` (R, T), the env's reward. Optional
 signals are ``None`` where the agent does not report them, and so is every required signal that an agent
 declares unavailable (``AgentInfo.unavailable_signals``: ``actuator_force``, ``actuator_velocity``,

@@ -171,7 +171,8 @@ class WindowOverride(_Strict):
 
 
 MAX_MOTOR_NOISE = 1.0
-"""Largest ``motor_noise`` std (a fraction of the action half-range: beyond it the clip dominates)."""
+"""Largest ``motor_noise`` std (a fraction of the action half-range: beyond it the clip dominates), and
+largest ``signal_noise`` std (a fraction of |a|)."""
 MAX_VARIABILITY_SCALE = 100.0
 """Largest ``scale`` of ``policy_sampling`` and ``start_spread``."""
 
@@ -192,6 +193,17 @@ class MotorNoiseTable(_Strict):
         gt=0,
         le=MAX_MOTOR_NOISE,
         description="Noise std as a fraction of each action dimension's half-range (> 0, <= 1).",
+    )
+
+
+class SignalNoiseTable(_Strict):
+    """``variability = { kind = "signal_noise", std = ... }``: noise whose std grows with the command."""
+
+    kind: Literal["signal_noise"]
+    std: float = Field(
+        gt=0,
+        le=MAX_MOTOR_NOISE,
+        description="Noise std as a fraction of each action's own magnitude |a_j| (> 0, <= 1).",
     )
 
 
@@ -217,7 +229,7 @@ class StartSpreadTable(_Strict):
 
 
 VariabilityTable = Annotated[
-    NoVariabilityTable | MotorNoiseTable | PolicySamplingTable | StartSpreadTable,
+    NoVariabilityTable | MotorNoiseTable | SignalNoiseTable | PolicySamplingTable | StartSpreadTable,
     Field(discriminator="kind"),
 ]
 """``evaluation.variability``: one table whose ``kind`` picks the other keys (docs/suites.md)."""
@@ -268,7 +280,7 @@ class Evaluation(_Strict):
     variability: VariabilityTable = Field(
         default_factory=lambda: NoVariabilityTable(kind="none"),
         description="Trial-to-trial variability of the rollouts: none (default), motor_noise, "
-        "policy_sampling or start_spread (evaluation only; docs/metrics.md).",
+        "signal_noise, policy_sampling or start_spread (evaluation only; docs/metrics.md).",
     )
 
     @model_validator(mode="after")

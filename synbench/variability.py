@@ -3,12 +3,16 @@
 A converged deterministic policy on a periodic task drives every evaluation rollout onto one limit cycle:
 the spatiotemporal matrix then has rank one, R²₁ = 1 and SA = K − 1 whatever the joints do (such
 checkpoints are flagged ``degenerate``). Motor-control research measures synergy across trials that differ
-by motor noise; ``evaluation.variability`` makes the rollouts differ in one of four seeded ways
+by motor noise; ``evaluation.variability`` makes the rollouts differ in one of five seeded ways
 (docs/metrics.md, "Trial-to-trial variability"):
 
 - ``none`` (the default): the thesis's protocol, deterministic actions from R seeded start states;
 - ``motor_noise``: Gaussian noise on the action the env applies, ``std`` × each action dimension's
   half-range, drawn independently per rollout and step, the sum clipped to the action range;
+- ``signal_noise``: signal-dependent motor noise (Harris & Wolpert 1998, Nature 394: 780–784: the noise
+  of a motor command grows with its size), Gaussian with std ``std`` × |a_j| on each action dimension j,
+  drawn like ``motor_noise`` and clipped to the range; a fixed-std noise is a smaller share of a larger
+  command, this one the same share of every command;
 - ``policy_sampling``: actions drawn from the policy's own distribution (SAC's and PPO's Gaussians), its
   standard deviation × ``scale``; only for algorithms that declare ``stochastic_policy``;
 - ``start_spread``: the agent's reset noise × ``scale`` (agents that offer
@@ -30,10 +34,13 @@ from typing import Any, Literal
 
 import numpy as np
 
-VariabilityKind = Literal["none", "motor_noise", "policy_sampling", "start_spread"]
+VariabilityKind = Literal["none", "motor_noise", "signal_noise", "policy_sampling", "start_spread"]
 
-KINDS: tuple[str, ...] = ("none", "motor_noise", "policy_sampling", "start_spread")
+KINDS: tuple[str, ...] = ("none", "motor_noise", "signal_noise", "policy_sampling", "start_spread")
 """Every kind of ``evaluation.variability``, ``none`` first (the default)."""
+
+NOISE_KINDS: tuple[str, ...] = ("motor_noise", "signal_noise")
+"""The kinds that add noise to the applied action (each drawn from the rollout's Generator, clipped)."""
 
 STREAM_TAG = 0x5EED_0018
 """Mixed into every rollout's seed, so variability draws never coincide with the env's reset draws."""
@@ -46,7 +53,8 @@ class Variability:
     Attributes:
         kind: one of :data:`KINDS`.
         std: ``motor_noise``: noise standard deviation as a fraction of each action dimension's half-range
-            ``(high − low) / 2`` (for a [−1, 1] action: in action units); ``None`` for other kinds.
+            ``(high − low) / 2`` (for a [−1, 1] action: in action units); ``signal_noise``: noise standard
+            deviation as a fraction of each action's own magnitude |a_j|; ``None`` for other kinds.
         scale: ``policy_sampling``: factor on the policy's own standard deviation (1: its own distribution);
             ``start_spread``: factor on the agent's reset noise (1: the agent's own spread); ``None`` for
             other kinds.
@@ -59,8 +67,8 @@ class Variability:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"variability kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
-        if self.kind == "motor_noise" and not (self.std is not None and self.std > 0):
-            raise ValueError(f"motor_noise needs std > 0, got {self.std!r}")
+        if self.kind in NOISE_KINDS and not (self.std is not None and self.std > 0):
+            raise ValueError(f"{self.kind} needs std > 0, got {self.std!r}")
         if self.kind in ("policy_sampling", "start_spread") and not (
             self.scale is not None and self.scale > 0
         ):
@@ -79,6 +87,8 @@ class Variability:
         """
         if self.kind == "motor_noise":
             return f"motor noise on the applied action, std {self.std:g} of the action half-range"
+        if self.kind == "signal_noise":
+            return f"signal-dependent motor noise on the applied action, std {self.std:g} × |action|"
         if self.kind == "policy_sampling":
             return f"the policy's own action sampling, std × {self.scale:g}"
         if self.kind == "start_spread":
@@ -145,3 +155,33 @@ def noisy_action(
     low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
     noise = std * half_range(low, high) * rng.standard_normal(action.shape)
     return np.clip(action + noise, low, high)
+
+
+def signal_noisy_action(
+    action: np.ndarray, std: float, low: np.ndarray, high: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """``clip(action + std · |action| · ε, low, high)``, ε ~ N(0, I) from ``rng``: signal-dependent noise.
+
+    Args:
+        action: the policy's action, (A,).
+        std: the noise's std as a fraction of each dimension's own magnitude |a_j| (a coefficient of
+            variation: 0.1 gives 10 % noise on every command, large or small).
+        low: the action space's lower bounds, (A,).
+        high: its upper bounds, (A,).
+        rng: the rollout's Generator; one draw of A normals per call (as :func:`noisy_action`).
+
+    Returns:
+        float64 array (A,), inside [low, high]. A zero command stays zero.
+    """
+    action = np.asarray(action, dtype=np.float64)
+    noise = std * np.abs(action) * rng.standard_normal(action.shape)
+    return np.clip(action + noise, np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64))
+
+
+def applied_action(
+    variability: Variability, action: np.ndarray, low: np.ndarray, high: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """The action the env applies under a noise kind (:data:`NOISE_KINDS`) of ``variability``."""
+    if variability.kind == "signal_noise":
+        return signal_noisy_action(action, float(variability.std or 0.0), low, high, rng)
+    return noisy_action(action, float(variability.std or 0.0), low, high, rng)

@@ -14,7 +14,7 @@ from synbench.collector import RolloutCollector
 from synbench.errors import SuiteError, SynbenchError
 from synbench.plugins import create_plugin_manager
 from synbench.suite import parse_suite
-from synbench.variability import noisy_action, rollout_generator
+from synbench.variability import noisy_action, rollout_generator, signal_noisy_action
 
 PARAMS = {"dof": 4}
 
@@ -123,6 +123,35 @@ def test_noisy_action_is_relative_to_the_half_range_and_clipped():
     assert np.all(noisy_action(np.array([2.0, 10.0]), 1.0, low, high, rng) <= high)
     with pytest.raises(ValueError, match="bounded"):
         noisy_action(action, 0.1, np.array([-np.inf, 0.0]), high, rng)
+
+
+def test_signal_noise_grows_with_the_command_and_is_the_same_in_both_modes(arm):
+    agent, weights, low, high = arm
+    noise = Variability("signal_noise", std=0.2)
+    simple, _ = _collect(agent, noise, LinearPolicy(weights, low, high))
+    batched, used = _collect(agent, noise, LinearPolicy(weights, low, high), batched=True)
+    assert used
+    _same(simple, batched)
+    applied, action = simple.applied_action, simple.action
+    np.testing.assert_array_equal(simple.ctrl, applied)
+    inside = (applied > low) & (applied < high) & (np.abs(action) > 1e-6)
+    relative = ((applied - action) / np.abs(action))[inside]  # the noise in units of the command
+    assert relative.std() == pytest.approx(0.2, rel=0.1)
+    # the same seeds' draws as motor noise, scaled by |a| instead of the half-range
+    motor, _ = _collect(agent, Variability("motor_noise", std=0.2), LinearPolicy(weights, low, high))
+    assert not np.array_equal(motor.applied_action, applied)
+    assert noise.words() == "signal-dependent motor noise on the applied action, std 0.2 × |action|"
+
+
+def test_signal_noisy_action_scales_with_each_commands_magnitude():
+    rng, again = rollout_generator(3), rollout_generator(3)
+    low, high = np.array([-1.0, -1.0, -1.0]), np.array([1.0, 1.0, 1.0])
+    action = np.array([0.5, -0.1, 0.0])
+    noisy = signal_noisy_action(action, 0.1, low, high, rng)
+    np.testing.assert_allclose(noisy - action, 0.1 * np.abs(action) * again.standard_normal(3))
+    assert noisy[2] == 0.0  # no command, no noise
+    unbounded = signal_noisy_action(action, 0.1, np.full(3, -np.inf), np.full(3, np.inf), rng)
+    assert np.all(np.isfinite(unbounded))  # needs no range, unlike motor noise
 
 
 def test_policy_sampling_draws_from_the_rollouts_generators_in_both_modes(arm):
@@ -308,6 +337,7 @@ def test_validate_and_the_reports_name_the_agents_of_each_variability():
     "setting",
     [
         Variability("motor_noise", std=0.05),
+        Variability("signal_noise", std=0.1),
         Variability("policy_sampling", scale=2.0),
         Variability("start_spread", scale=3.0),
     ],
@@ -334,6 +364,7 @@ def test_the_reports_and_validate_word_a_variability_as_the_core_does(setting):
         ({"kind": "motor_noise"}, "evaluation.variability.std: required key is missing"),
         ({"kind": "motor_noise", "std": 0.0}, "evaluation.variability.std: Input should be greater than 0"),
         ({"kind": "start_spread", "std": 2.0}, "evaluation.variability.std: unknown key"),
+        ({"kind": "signal_noise", "std": 1.5}, "evaluation.variability.std: Input should be less than"),
     ],
 )
 def test_a_bad_variability_is_refused_with_its_key_path(variability, message):

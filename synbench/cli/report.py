@@ -117,7 +117,9 @@ def report(
         "-f",
         help="Reporter: rich, md, json, csv, html (default: from the --output suffix, else rich).",
     ),
-    test: str = typer.Option("welch", "--test", help="Two-sample test: welch, student, mannwhitney or permutation (exact)."),
+    test: str = typer.Option(
+        "welch", "--test", help="Two-sample test: welch, student, mannwhitney or permutation (exact)."
+    ),
     output: Path = typer.Option(
         None,
         "--output",
