@@ -303,6 +303,46 @@ def test_a_store_reevaluated_with_its_own_settings_reproduces_it_and_other_setti
         assert cell["checkpoints"][-1]["metrics"]["sa"] != same[origin]["checkpoints"][-1]["metrics"]["sa"]
 
 
+def test_the_robustness_check_reevaluates_the_kept_models_under_each_protocol(kept_store, tmp_path):
+    out = tmp_path / "grid"
+    args = (
+        "robustness",
+        str(kept_store),
+        "--out",
+        str(out),
+        "--protocol",
+        "none",
+        "--protocol",
+        "signal-0.1",
+    )
+    result = run_cli(*args, "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    document = json.loads((out / "robustness.json").read_text())
+    assert [p["name"] for p in document["protocols"]] == ["none", "signal-0.1"]
+    assert {p["store"] for p in document["protocols"]} == {str(out / "none"), str(out / "signal-0.1")}
+    for name, kind in (("none", "none"), ("signal-0.1", "signal_noise")):
+        store = Store.open(out / name)
+        try:
+            ids = [c["id"] for c in store.cells()]
+        finally:
+            store.close()
+        assert len(ids) == 4 and {_variability(out / name, i)["kind"] for i in ids} == {kind}
+    (claim,) = [c for c in document["claims"] if c["key"].endswith("| performance | sac vs ppo")]
+    assert set(claim["protocols"]) == {"none", "signal-0.1"}
+    assert claim["verdict"] in document["verdicts"]
+    assert "Claims across the evaluation protocols" in result.stdout
+    again = run_cli(*args)  # resumable: every cell is done, nothing is evaluated twice
+    assert again.returncode == 0, again.stderr
+    assert json.loads((out / "robustness.json").read_text())["cell_seconds"] == {
+        "none": 0.0,
+        "signal-0.1": 0.0,
+    }
+    refused = run_cli("robustness", str(kept_store), "--out", str(out), "--protocol", "motor-9")
+    assert (
+        refused.returncode == 2 and "unknown protocol 'motor-9'; the grid's protocols: none" in refused.stderr
+    )
+
+
 def _variability(root: Path, cell_id: str) -> dict:
     """The variability a stored cell was evaluated with (its spec's settings)."""
     store = Store.open(root)

@@ -54,6 +54,7 @@ def _add_commands() -> None:
         plugins,
         render,
         report,
+        robustness,
         run,
         signals,
         validate,
@@ -62,6 +63,7 @@ def _add_commands() -> None:
     for module in (
         run,
         evaluate,
+        robustness,
         validate,
         report,
         plot,
