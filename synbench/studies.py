@@ -34,6 +34,9 @@ from synbench.metrics import exact
 
 REGIONS = ("optimal", "redundant", "underperformed", "unfit")
 
+TREND_METRICS = ("sea", "spatial_sea", "performance")
+"""The run-level metrics a numeric sweep tests for a trend (each where the cells have it)."""
+
 
 def region(
     performance: float, sea: float, median_performance: float, median_sea: float, direction: str
@@ -87,7 +90,7 @@ def _trends(members: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     found = []
     for algorithm in dict.fromkeys(c["algorithm"] for c in members):
         chosen = [c for c in members if c["algorithm"] == algorithm]
-        for metric in ("sea", "performance"):
+        for metric in TREND_METRICS:
             trend = spearman_trend(
                 [c["sweep"][1] for c in chosen], [c["run_metrics"].get(metric) for c in chosen]
             )

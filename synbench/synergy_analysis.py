@@ -217,7 +217,18 @@ SPATIAL_SURFACE_AREA = _AnalysisMetric(
     unit="",
     description="spatial synergy surface area ∫₁ᴶ R² dk (VAF over joints)",
     label="spatial SA",
-    run_level=(RunLevel("spatial_sa", column="extra"),),
+    run_level=(
+        RunLevel("spatial_sa", column="extra"),
+        RunLevel(
+            "spatial_sea",
+            "range",
+            label="spatial SEA",
+            direction="lower",
+            description="max − min of the spatial SA over the run's checkpoints: SEA of the within-movement "
+            "coordination, which identical rollouts do not inflate (docs/controls.md)",
+            column="extra",
+        ),
+    ),
 )
 WINDOW_LENGTH = _AnalysisMetric(
     name="window_length",
