@@ -16,12 +16,17 @@ settings, e.g. the slices of one study run as separate stores (``--only``): the 
 read with those of 3 m/s, the spring presets with the default one.
 
 Means and sds are over seeds (sd with ddof 1); every p-value is two-sided; n is the number of seeds per
-group. Flagged checkpoints are reported as counts (the degenerate ones apart), never dropped here (the
-run-level values already follow the suite's ``exclude_flagged``). A metric that is undefined for some
-cells (the UCM index ΔV, ``ucm``, has no value without a null space, e.g. Arm2D with 2 joints) is claimed
-over the cells that have it, and the others are counted as ``undefined``. The output names the store's
-``evaluation.variability`` (``"none"`` unless the suite set one), so a claim under a variability sits next
-to the ``none`` claim of the same study.
+group. Trends are Spearman's ρ with an exact permutation p (:func:`synbench.studies.spearman_trend`, the
+design's smallest attainable p beside it as ``spearman_p_min``); two-group comparisons add the exact
+permutation p of the difference of means (``p_exact``) and its design floor (``p_min_exact``) beside
+Welch's. **One family per file**: every p-value a claims file prints is Holm-adjusted across all of them
+(:func:`adjust_family`; ``<key>_adjusted`` beside each, ``multiplicity`` at the top), and the claims
+table's verdicts read the adjusted values. Flagged checkpoints are reported as counts (the degenerate
+ones apart), never dropped here (the run-level values already follow the suite's ``exclude_flagged``). A
+metric that is undefined for some cells (the UCM index ΔV, ``ucm``, has no value without a null space,
+e.g. Arm2D with 2 joints) is claimed over the cells that have it, and the others are counted as
+``undefined``. The output names the store's ``evaluation.variability`` (``"none"`` unless the suite set
+one), so a claim under a variability sits next to the ``none`` claim of the same study.
 """
 
 from __future__ import annotations
@@ -38,7 +43,9 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from synbench.metric_table import reduction, steps_kept_past
-from synbench.metrics.stats import compare, summary
+from synbench.metrics import exact
+from synbench.metrics.stats import compare, exact_p_min, summary
+from synbench.studies import spearman_trend
 
 FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
 RUN_METRICS = (
@@ -53,7 +60,18 @@ RUN_METRICS = (
     "ucm",
     "ucm_z",
 )
-SWEEP_METRICS = ("sea", "fsa", "performance", "window_error", "convergence_steps", "ucm", "ucm_z")
+SWEEP_METRICS = (
+    "sea",
+    "spatial_sea",
+    "fsa",
+    "performance",
+    "window_error",
+    "convergence_steps",
+    "ucm",
+    "ucm_z",
+    "ucm_z0",
+    "ucm_excess",
+)
 CONTROLLER_METRICS = ("performance", "window_error", "energy", "ee_index", "fsa", "sea", "ucm", "ucm_z")
 
 
@@ -140,6 +158,8 @@ def welch(a: Sequence[float | None], b: Sequence[float | None]) -> dict[str, Any
         "hedges_g": result.hedges_g,
         "n_a": len(a),
         "n_b": len(b),
+        "p_exact": exact.two_sample(a, b).p,
+        "p_min_exact": exact_p_min(len(a), len(b)),
     }
 
 
@@ -192,14 +212,15 @@ def sweep_claims(report: Mapping[str, Any], param: str) -> dict[str, Any]:
         if len(defined) < 3 or len(set(x)) < 2:
             continue  # undefined (almost) everywhere: not claimed
         fit = scipy_stats.linregress(x, y)
-        rho = scipy_stats.spearmanr(x, y)
+        rho = spearman_trend(x, y)
         out[metric] = {
             "slope": float(fit.slope),
             "intercept": float(fit.intercept),
             "r": float(fit.rvalue),
             "p_slope": float(fit.pvalue),
-            "spearman_rho": float(rho.statistic),
-            "spearman_p": float(rho.pvalue),
+            "spearman_rho": None if rho is None else rho["rho"],
+            "spearman_p": None if rho is None else rho["p"],
+            "spearman_p_min": None if rho is None else rho["p_min"],
             "by_value": {
                 f"{v:g}": describe(yi for xi, yi in zip(x, y, strict=True) if xi == v) for v in sorted(set(x))
             },
@@ -584,8 +605,8 @@ def _spring_trends(
         if len(pairs) < 3 or len({v for _, v in pairs}) < 2:
             out[metric] = None
             continue
-        rho = scipy_stats.spearmanr([r for r, _ in pairs], [v for _, v in pairs])
-        out[metric] = {"rho": float(rho.statistic), "p": float(rho.pvalue), "n": len(pairs)}
+        rho = spearman_trend([r for r, _ in pairs], [v for _, v in pairs])
+        out[metric] = None if rho is None else {k: rho[k] for k in ("rho", "p", "n", "p_min")}
     return out
 
 
@@ -686,6 +707,42 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
     return claims
 
 
+P_KEYS = ("p", "p_slope", "spearman_p", "p_exact")
+"""The keys under which a claims file holds a p-value (each gets ``<key>_adjusted`` beside it)."""
+
+
+def adjust_family(claims: dict[str, Any]) -> dict[str, Any]:
+    """Holm-adjust every p-value of ``claims`` (keys :data:`P_KEYS`, at any depth) as one family, in place.
+
+    Each p gets ``<key>_adjusted`` in its own table, and ``claims["multiplicity"]`` says the method, the
+    family and its size. A ``None`` p is not counted.
+    """
+    found: list[tuple[dict[str, Any], str]] = []
+
+    def walk(node: Any) -> None:
+        if isinstance(node, dict):
+            for key in list(node):
+                value = node[key]
+                if key in P_KEYS and isinstance(value, int | float) and not isinstance(value, bool):
+                    found.append((node, key))
+                else:
+                    walk(value)
+        elif isinstance(node, list):
+            for item in node:
+                walk(item)
+
+    walk(claims)
+    adjusted = exact.adjust(np.array([float(node[key]) for node, key in found]), "holm")
+    for (node, key), value in zip(found, adjusted, strict=True):
+        node[f"{key}_adjusted"] = float(value)
+    claims["multiplicity"] = {
+        "method": "holm",
+        "family": "every p-value of this file (trends, regressions, group comparisons)",
+        "size": len(found),
+    }
+    return claims
+
+
 def dumps(claims: Mapping[str, Any]) -> str:
     """``claims.json``'s text."""
     return json.dumps(claims, indent=1) + "\n"
@@ -694,7 +751,7 @@ def dumps(claims: Mapping[str, Any]) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and print the claims as JSON."""
     args = parser().parse_args(argv)
-    sys.stdout.write(dumps(claims_of(load_report(args.store), args)))
+    sys.stdout.write(dumps(adjust_family(claims_of(load_report(args.store), args))))
 
 
 if __name__ == "__main__":

@@ -262,30 +262,58 @@ def _ms(entry: Mapping[str, Any] | None, digits: int = 3) -> str:
     return mean if entry.get("sd") is None else f"{mean} ± {entry['sd']:.2g}"
 
 
-def _p(test: Mapping[str, Any] | None) -> str:
-    return "—" if not test or test.get("p") is None else f"{test['p']:.2g}"
+def _p(test: Mapping[str, Any] | None, key: str = "p") -> str:
+    """``p (adjusted)`` of a test in a claims file; a file written before the family rule has no adjusted."""
+    if not test or test.get(key) is None:
+        return "—"
+    adjusted = test.get(f"{key}_adjusted")
+    return f"{test[key]:.2g}" if adjusted is None else f"{test[key]:.2g} ({adjusted:.2g})"
+
+
+SWEEP_HEADLINE = (
+    "sea",
+    "spatial_sea",
+    "fsa",
+    "performance",
+    "window_error",
+    "convergence_steps",
+    "ucm",
+    "ucm_z",
+    "ucm_z0",
+    "ucm_excess",
+)
+"""The sweep claims a study's headline table shows, where its claims file has them."""
 
 
 def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
     """Markdown lines of the headline numbers in ``claims.json`` (a table per study kind)."""
     if kind == "sweep":
         param = claims["param"]
-        metrics = [
-            m
-            for m in ("sea", "fsa", "performance", "window_error", "convergence_steps", "ucm", "ucm_z")
-            if m in claims
-        ]
+        metrics = [m for m in SWEEP_HEADLINE if m in claims]
         values = list(claims[metrics[0]]["by_value"]) if metrics else []
-        out = [f"| metric | {' | '.join(f'{param} = {v}' for v in values)} | Spearman ρ (p) | n |"]
+        exact = any("spearman_p_min" in claims[m] for m in metrics)
+        heading = "Spearman ρ (exact p, Holm-adjusted)" if exact else "Spearman ρ (p)"
+        out = [f"| metric | {' | '.join(f'{param} = {v}' for v in values)} | {heading} | n |"]
         out.append("|---|" + "---|" * (len(values) + 2))
         for m in metrics:
             entry = claims[m]
             cells = [_ms(entry["by_value"].get(v)) for v in values]
-            rho = f"{entry['spearman_rho']:.2f} ({entry['spearman_p']:.2g})"
+            rho = (
+                "—"
+                if entry["spearman_rho"] is None
+                else f"{entry['spearman_rho']:.2f} ({_p(entry, 'spearman_p')})"
+            )
             n = sum(v.get("n", 0) for v in entry["by_value"].values())  # the cells where m is defined
             out.append(f"| {m} | {' | '.join(cells)} | {rho} | {n} |")
         out.append("")
         out.append(f"{claims['flagged_checkpoints']} of {claims['checkpoints']} checkpoints flagged.")
+        if exact:
+            floor = next(claims[m]["spearman_p_min"] for m in metrics if claims[m].get("spearman_p_min"))
+            family = claims.get("multiplicity", {})
+            out.append(
+                f"Exact permutation p-values; this design's smallest attainable p is {floor:.2g}. In "
+                f"brackets, Holm-adjusted across the {family.get('size', '?')} p-values of the claims file."
+            )
         return out
     if kind == "gait":
         metrics = ("performance", "convergence_steps", "energy_index", "performance_energy", "gait_phase")

@@ -384,6 +384,26 @@ def test_gallop_and_trot_are_compared_at_each_speed(claims, gait_report):
     assert claims.gait_claims(gait_report, speeds=[4.0])["speeds"] == {"4": {"groups": {}, "tests": {}}}
 
 
+def test_every_p_of_a_claims_file_is_adjusted_as_one_family(claims):
+    out = claims.adjust_family(
+        {
+            "sea": {"p_slope": 0.01, "spearman_p": 0.02, "lowest_vs_highest": {"p": 0.04, "p_exact": 0.1}},
+            "performance": {"spearman_p": None, "p_slope": 0.5},
+        }
+    )
+    assert out["multiplicity"] == {
+        "method": "holm",
+        "family": "every p-value of this file (trends, regressions, group comparisons)",
+        "size": 5,
+    }
+    assert out["sea"]["p_slope_adjusted"] == pytest.approx(0.05)
+    assert out["sea"]["spearman_p_adjusted"] == pytest.approx(0.08)
+    assert out["sea"]["lowest_vs_highest"]["p_adjusted"] == pytest.approx(0.12)
+    assert out["sea"]["lowest_vs_highest"]["p_exact_adjusted"] == pytest.approx(0.2)
+    assert out["performance"]["p_slope_adjusted"] == pytest.approx(0.5)
+    assert "spearman_p_adjusted" not in out["performance"]
+
+
 def test_spring_presets_are_ordered_by_spring_effect_and_ranked(claims, gait_report):
     springs = claims.gait_claims(gait_report)["springs"]
     assert springs["order"] == ["min", "default", "max"]  # least to most joint-spring effect
@@ -393,11 +413,14 @@ def test_spring_presets_are_ordered_by_spring_effect_and_ranked(claims, gait_rep
             ranks.append(rank)
             distances.append(d[-1])
     rho = stats.spearmanr(ranks, distances)
+    # 3 presets with 2, 3, 2 seeds: 7! / (2!·3!·2!) = 210 arrangements; this one is the most extreme
     assert springs["spearman"]["performance"] == {
         "rho": pytest.approx(rho.statistic),
-        "p": pytest.approx(rho.pvalue),
+        "p": pytest.approx(2 / 210),
         "n": 7,
+        "p_min": pytest.approx(2 / 210),
     }
+    assert rho.pvalue < 2 / 210 / 5  # the t-approximation's p, below what the design can give
     assert springs["spearman"]["gait_phase"] is None  # constant: no rank correlation
     welch = stats.ttest_ind([25.0, 26.0], [15.0, 16.0], equal_var=False)
     assert springs["tests"]["min_vs_max"]["energy_index"]["p"] == pytest.approx(welch.pvalue)
