@@ -10,6 +10,7 @@ regressions::
     python reports/claims.py algorithms STORE --a sac --b td3       # two algorithms, agent by agent
     python reports/claims.py gait STORE [--with OTHER ...]          # gait modes, speeds, springs (ch. 4)
     python reports/claims.py protocols STORE --against OTHER        # the same models, two evaluations
+    python reports/claims.py rejudge FILE... [--write]             # a claims file's trends made exact
 
 ``--with OTHER`` (repeatable) adds the finished cells of other stores of the same suite, profile and
 settings, e.g. the slices of one study run as separate stores (``--only``): the gait claims of 5 m/s
@@ -680,6 +681,9 @@ def parser() -> argparse.ArgumentParser:
         metavar="OTHER",
         help="another store of the same suite and profile whose cells join (a slice of the study)",
     )
+    again = sub.add_parser("rejudge", help="a claims file's Spearman p made exact, its family adjusted")
+    again.add_argument("files", nargs="+")
+    again.add_argument("--write", action="store_true", help="rewrite the files (else print what changes)")
     protocols = sub.add_parser("protocols", help="the same trained models under two evaluation protocols")
     protocols.add_argument("store")
     protocols.add_argument("--against", required=True, help="the other store (e.g. synbench evaluate of it)")
@@ -743,6 +747,74 @@ def adjust_family(claims: dict[str, Any]) -> dict[str, Any]:
     return claims
 
 
+def exact_trend_p(rho: float, sizes: Sequence[int]) -> tuple[float, float]:
+    """The exact two-sided p of Spearman's ρ for levels of these sizes, and the design's floor.
+
+    The permutation null of ρ depends only on the ties: with the levels' sizes for x and untied y (ranks
+    1..N, the case of a continuous metric), every arrangement of the levels against the ranks is equally
+    likely. So a claims file written before the exact tests (which kept ρ at full precision, but only
+    scipy's t-approximation of its p) gets its exact p from ρ and its design alone.
+    """
+    x = np.repeat(np.arange(len(sizes)), sizes)
+    test = exact.spearman_trend(x, np.arange(x.size, dtype=float))
+    rx = exact.midranks(x)
+    cx, cy = rx - rx.mean(), np.arange(x.size) - (x.size - 1) / 2
+    norm = float(np.sqrt((cx @ cx) * (cy @ cy)))
+    levels = np.unique(cx)
+    null = levels[exact.arrangements(x)] @ cy / norm
+    hits = np.count_nonzero(np.abs(null) >= abs(rho) - 1e-9)
+    assert test is not None
+    return float(hits / null.size), test.p_min
+
+
+def rejudge(claims: dict[str, Any]) -> list[dict[str, Any]]:
+    """Make a claims file's Spearman p-values exact and adjust its family; what changed, per trend.
+
+    Sweep files (``<metric>.spearman_rho`` with ``by_value`` group sizes) and gait files
+    (``springs.spearman``, three seeds per preset as ``springs.groups`` says) are read; each scipy p is
+    kept as ``spearman_p_approx`` (``p_approx``) beside the exact one. Then :func:`adjust_family`.
+    """
+    changed = []
+    for metric, entry in list(claims.items()):
+        if not (isinstance(entry, dict) and entry.get("spearman_rho") is not None):
+            continue
+        if "spearman_p_min" in entry:
+            continue  # already exact
+        sizes = [group["n"] for group in entry["by_value"].values()]
+        p, floor = exact_trend_p(entry["spearman_rho"], sizes)
+        changed.append(
+            {
+                "metric": metric,
+                "rho": entry["spearman_rho"],
+                "approx": entry["spearman_p"],
+                "exact": p,
+                "floor": floor,
+            }
+        )
+        entry["spearman_p_approx"] = entry["spearman_p"]
+        entry["spearman_p"], entry["spearman_p_min"] = p, floor
+    springs = claims.get("springs") if isinstance(claims.get("springs"), dict) else None
+    for metric, trend in ((springs or {}).get("spearman") or {}).items():
+        if not trend or "p_min" in trend:
+            continue
+        sizes = [len(springs["groups"][g]["seeds"]) for g in springs["order"]]
+        if sum(sizes) != trend["n"]:
+            continue  # a metric undefined for some cells: its design is not the groups'
+        p, floor = exact_trend_p(trend["rho"], sizes)
+        changed.append(
+            {
+                "metric": f"springs.{metric}",
+                "rho": trend["rho"],
+                "approx": trend["p"],
+                "exact": p,
+                "floor": floor,
+            }
+        )
+        trend["p_approx"], trend["p"], trend["p_min"] = trend["p"], p, floor
+    adjust_family(claims)
+    return changed
+
+
 def dumps(claims: Mapping[str, Any]) -> str:
     """``claims.json``'s text."""
     return json.dumps(claims, indent=1) + "\n"
@@ -751,6 +823,19 @@ def dumps(claims: Mapping[str, Any]) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse the command line and print the claims as JSON."""
     args = parser().parse_args(argv)
+    if args.kind == "rejudge":
+        for name in args.files:
+            with open(name, encoding="utf-8") as source:
+                claims = json.load(source)
+            for row in rejudge(claims):
+                print(
+                    f"{name}: {row['metric']}: rho = {row['rho']:.3f}, p {row['approx']:.2g} "
+                    f"(t-approximation) -> {row['exact']:.2g} (exact; floor {row['floor']:.2g})"
+                )
+            if args.write:
+                with open(name, "w", encoding="utf-8") as out:
+                    out.write(dumps(claims))
+        return
     sys.stdout.write(dumps(adjust_family(claims_of(load_report(args.store), args))))
 
 

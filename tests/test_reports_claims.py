@@ -490,3 +490,28 @@ def test_a_studys_suite_file_still_validates_and_its_command_names_it(study):
     assert f"--profile {profile}" in readme
     suite = load_suite(study / "suite.toml", profile)
     assert suite.suite.name == json.loads((study / "claims.json").read_text())["store_suite"]["suite"]["name"]
+
+
+def test_rejudge_recovers_the_exact_p_from_rho_and_the_design_alone(claims):
+    """Without ties in y the permutation null of ρ depends on the levels' sizes only."""
+    from synbench.metrics import exact
+
+    rng = np.random.default_rng(2)
+    x = np.repeat([0.25, 0.5, 1.0], [3, 3, 2])
+    y = rng.normal(size=8) + x
+    direct = exact.spearman_trend(x, y)
+    p, floor = claims.exact_trend_p(direct.statistic, [3, 3, 2])
+    assert p == pytest.approx(direct.p) and floor == pytest.approx(direct.p_min)
+    file = {
+        "sea": {
+            "spearman_rho": direct.statistic,
+            "spearman_p": 0.001,
+            "p_slope": 0.01,
+            "by_value": {"0.25": {"n": 3}, "0.5": {"n": 3}, "1": {"n": 2}},
+        }
+    }
+    (row,) = claims.rejudge(file)
+    assert row["approx"] == 0.001 and row["exact"] == pytest.approx(direct.p)
+    assert file["sea"]["spearman_p_approx"] == 0.001 and file["sea"]["spearman_p"] == pytest.approx(direct.p)
+    assert file["multiplicity"]["size"] == 2 and "spearman_p_adjusted" in file["sea"]
+    assert claims.rejudge(file) == []  # already exact: nothing changes twice
