@@ -303,6 +303,7 @@ def test_a_store_reevaluated_with_its_own_settings_reproduces_it_and_other_setti
         assert cell["checkpoints"][-1]["metrics"]["sa"] != same[origin]["checkpoints"][-1]["metrics"]["sa"]
 
 
+@pytest.mark.slow  # slow set (CI's second step): two protocols' evaluations, about 25 s
 def test_the_robustness_check_reevaluates_the_kept_models_under_each_protocol(kept_store, tmp_path):
     out = tmp_path / "grid"
     args = (
