@@ -461,7 +461,8 @@ def readme(
         "",
         *headline(claims, study.claims_args[0]),
         "",
-        "Means ± sd over seeds (sd with ddof 1); p-values are two-sided Welch t-tests, ρ is Spearman's.",
+        "Means ± sd over seeds (sd with ddof 1); p-values are two-sided (Welch t-tests, and exact "
+        "permutation tests for ρ, Spearman's), Holm-adjusted across the claims file in brackets.",
         "",
         "## Reading",
         "",
@@ -514,12 +515,14 @@ def render(
     queue_log: Path | None,
     commit: str,
     others: Sequence[Path] = (),
+    robustness: Path | None = None,
 ) -> list[Path]:
     """Write the study's five files into ``out``; the paths written.
 
     ``log``: the run's ``/usr/bin/time -v`` log, or one per invocation when it was resumed (in order).
     ``others``: the results directories of ``STUDIES[name].claims_with``, in that order (their cells join
-    the claims, not the reports).
+    the claims, not the reports). ``robustness``: a ``synbench robustness`` ``robustness.json`` of the
+    store, copied beside the claims and shown as a table in the README.
     """
     study = STUDIES[name]
     if len(others) != len(study.claims_with):
@@ -551,18 +554,67 @@ def render(
     claims = _claims_module()  # `python reports/claims.py KIND STORE ...`, on the report loaded above
     joined = [arg for other in others for arg in ("--with", str(other))]
     arguments = claims.parser().parse_args([kind, str(store), *rest, *joined])
-    claims_text = claims.dumps(claims.claims_of(report, arguments))
+    claims_text = claims.dumps(claims.adjust_family(claims.claims_of(report, arguments)))
     (out / "claims.json").write_text(claims_text, encoding="utf-8")
     logs = [] if log is None else [log] if isinstance(log, Path) else list(log)
     timing, untimed = parse_time_logs([path.read_text(errors="replace") for path in logs])
     loads = load_averages(queue_log.read_text(errors="replace"), name) if queue_log is not None else []
     head = _run(["git", "rev-parse", "HEAD"]).stdout.strip()
     text = readme(name, study, report, json.loads(claims_text), timing, loads, commit, head, untimed)
+    written = ["report.html", "report.md", "suite.toml", "claims.json", "README.md"]
+    if robustness is not None:
+        document = json.loads(robustness.read_text(encoding="utf-8"))
+        (out / "robustness.json").write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+        text = text.replace("## Reading\n", "\n".join(robustness_lines(document)) + "\n## Reading\n", 1)
+        written.append("robustness.json")
     previous = out / "README.md"
     if previous.is_file():
         text = keep_reading(text, previous.read_text(encoding="utf-8"))
     previous.write_text(text, encoding="utf-8")
-    return [out / f for f in ("report.html", "report.md", "suite.toml", "claims.json", "README.md")]
+    return [out / f for f in written]
+
+
+def robustness_lines(document: Mapping[str, Any]) -> list[str]:
+    """Markdown of a ``synbench robustness`` document: each claim's sign and adjusted p per protocol."""
+    from synbench_reports.escaping import markdown
+
+    names = [p["name"] for p in document["protocols"]]
+    out = [
+        "## Robustness across evaluation protocols (`robustness.json`)",
+        "",
+        "The same kept models re-evaluated under each protocol of `synbench robustness` (nothing retrained): "
+        "each claim's sign and, in brackets, its p adjusted across that protocol's report; the verdict needs "
+        'the same sign everywhere, and for "robust" the largest adjusted p (the intersection–union test) '
+        "below 0.05.",
+        "",
+        "| claim | " + " | ".join(markdown(n) for n in names) + " | largest adjusted p | verdict |",
+        "|---|" + "---|" * (len(names) + 2),
+    ]
+    for row in document["claims"]:
+        cells = []
+        for name in names:
+            cell = row["protocols"].get(name)
+            if cell is None or cell["sign"] is None:
+                cells.append("n/a")
+                continue
+            mark = {1: "+", -1: "−", 0: "0"}[cell["sign"]]
+            p = cell.get("p_adjusted")
+            cells.append(mark if p is None else f"{mark} ({p:.2g})")
+        union = "—" if row.get("p_union") is None else f"{row['p_union']:.2g}"
+        out.append(
+            f"| {markdown(row['label'])} | "
+            + " | ".join(cells)
+            + f" | {union} | {markdown(row['verdict'])} |"
+        )
+    cost = document.get("cell_seconds") or {}
+    if cost:
+        out += [
+            "",
+            "Cost: "
+            + ", ".join(f"{markdown(k)} {v:,.0f} s" for k, v in cost.items())
+            + " of the evaluated cells' own time (a protocol the store already held costs nothing).",
+        ]
+    return [*out, ""]
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -583,6 +635,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     commit.add_argument("--commit", help="the commit the run used")
     commit.add_argument("--commit-file", type=Path, help="a file holding that commit")
     parser.add_argument("--out", type=Path, help="the study directory (default reports/STUDY)")
+    parser.add_argument(
+        "--robustness", type=Path, help="`synbench robustness`'s robustness.json of the store"
+    )
     parser.add_argument(
         "--with",
         dest="with_stores",
@@ -615,6 +670,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             args.queue_log,
             sha,
             args.with_stores,
+            args.robustness,
         )
     except ValueError as exc:
         sys.exit(f"render_study.py: {', '.join(map(str, args.log))}: {exc}")

@@ -261,3 +261,35 @@ def test_the_gait_headline_has_the_level_the_footfalls_the_spring_trend_and_ever
     assert spring_line.endswith("performance 0.61 (p = 0.08, n = 9).")  # energy: no trend, left out
     assert "| modes at 3 m/s: gallop_vs_free | 0.01 |" in text and "| 0.05 |" in text
     assert "| speed 5: gallop_vs_trot | 0.14 |" in text and "| springs: min_vs_max | 0.2 |" in text
+
+
+def test_a_robustness_document_renders_as_a_table_with_escaped_labels(render):
+    document = {
+        "protocols": [{"name": "none"}, {"name": "motor-0.02"}],
+        "cell_seconds": {"none": 120.0},
+        "claims": [
+            {
+                "label": "sea along torque_scale (sac|<b>)",
+                "protocols": {
+                    "none": {"sign": 1, "p_adjusted": 0.45},
+                    "motor-0.02": {"sign": -1, "p_adjusted": 0.34},
+                },
+                "p_union": 0.45,
+                "verdict": "direction depends on the protocol",
+            },
+            {
+                "label": "x",
+                "protocols": {"none": None, "motor-0.02": {"sign": 1, "p_adjusted": None}},
+                "p_union": None,
+                "verdict": "inconclusive",
+            },
+        ],
+    }
+    lines = render.robustness_lines(document)
+    assert "| claim | none | motor-0.02 | largest adjusted p | verdict |" in lines
+    assert (
+        "| sea along torque_scale (sac\\|&lt;b&gt;) | + (0.45) | − (0.34) | 0.45 | "
+        "direction depends on the protocol |" in lines
+    )
+    assert "| x | n/a | + | — | inconclusive |" in lines
+    assert any(line.startswith("Cost: none 120 s") for line in lines)
