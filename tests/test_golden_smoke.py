@@ -235,7 +235,10 @@ def _assert_report_matches_v1(report: dict, golden: dict) -> None:
     for got, want in zip(report["tables"], golden["tables"], strict=True):
         for key in ("agent", "performance_kind", "columns", "extra_columns", "directions", "rows"):
             assert got[key] == want[key], (want["agent"], key)
-        assert _main_comparisons(got) == _main_comparisons(want)
+        # every number v1 reported is unchanged; keys added since (p_study, p_min_exact) are additions
+        expected = _main_comparisons(want)
+        found = [{k: c.get(k) for k in e} for c, e in zip(_main_comparisons(got), expected, strict=True)]
+        assert found == expected
     assert {c["id"]: c["run_metrics"] for c in report["cells"]} == golden["run_metrics"]
 
 
