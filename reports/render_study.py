@@ -270,26 +270,11 @@ def _p(test: Mapping[str, Any] | None, key: str = "p") -> str:
     return f"{test[key]:.2g}" if adjusted is None else f"{test[key]:.2g} ({adjusted:.2g})"
 
 
-SWEEP_HEADLINE = (
-    "sea",
-    "spatial_sea",
-    "fsa",
-    "performance",
-    "window_error",
-    "convergence_steps",
-    "ucm",
-    "ucm_z",
-    "ucm_z0",
-    "ucm_excess",
-)
-"""The sweep claims a study's headline table shows, where its claims file has them."""
-
-
 def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
     """Markdown lines of the headline numbers in ``claims.json`` (a table per study kind)."""
     if kind == "sweep":
         param = claims["param"]
-        metrics = [m for m in SWEEP_HEADLINE if m in claims]
+        metrics = [m for m in _claims_module().SWEEP_METRICS if m in claims]  # claims.py's list, one source
         values = list(claims[metrics[0]]["by_value"]) if metrics else []
         exact = any("spearman_p_min" in claims[m] for m in metrics)
         heading = "Spearman ρ (exact p, Holm-adjusted)" if exact else "Spearman ρ (p)"

@@ -137,6 +137,19 @@ def _generator(seed: int | np.random.Generator) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
+def _exact(observed: float, null: np.ndarray, n: int) -> PermutationTest:
+    """The test over every arrangement: ``null`` (M,) holds each distinct arrangement's statistic once."""
+    hits, extreme = _two_sided(observed, null)
+    return PermutationTest(observed, hits / null.size, n, "exact", int(null.size), extreme / null.size)
+
+
+def _monte_carlo(observed: float, null: np.ndarray, n: int) -> PermutationTest:
+    """The test over random permutations ``null`` (resamples,): p = (1 + hits) / (1 + resamples)."""
+    hits, _ = _two_sided(observed, null)
+    draws = int(null.size)
+    return PermutationTest(observed, (1 + hits) / (1 + draws), n, "monte-carlo", draws, 1 / (1 + draws))
+
+
 def _finite_pairs(x: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
     xs = np.asarray(x, dtype=np.float64)
     ys = np.asarray([np.nan if v is None else v for v in y], dtype=np.float64)
@@ -178,15 +191,9 @@ def spearman_trend(
     total = _count(xs.size, counts)
     if total <= max_exact:
         levels = np.unique(cx[np.argsort(level, kind="stable")])  # centred rank of each level, ascending
-        null = levels[arrangements(level)] @ cy / norm
-        hits, extreme = _two_sided(rho, null)
-        return PermutationTest(rho, hits / total, int(xs.size), "exact", total, extreme / total)
-    rng = _generator(seed)
-    shuffled = rng.permuted(np.tile(cx, (int(resamples), 1)), axis=1)
-    null = shuffled @ cy / norm
-    hits, _ = _two_sided(rho, null)
-    p = (1 + hits) / (1 + int(resamples))
-    return PermutationTest(rho, p, int(xs.size), "monte-carlo", int(resamples), 1 / (1 + int(resamples)))
+        return _exact(rho, levels[arrangements(level)] @ cy / norm, int(xs.size))
+    shuffled = _generator(seed).permuted(np.tile(cx, (int(resamples), 1)), axis=1)
+    return _monte_carlo(rho, shuffled @ cy / norm, int(xs.size))
 
 
 def two_sample(
@@ -220,15 +227,9 @@ def two_sample(
     if total <= max_exact:
         membership = arrangements(np.r_[np.zeros(n_a, int), np.ones(n - n_a, int)]) == 0  # (M, n): in a
         sums = membership @ pooled
-        null = sums / n_a - (pooled.sum() - sums) / (n - n_a)
-        hits, extreme = _two_sided(observed, null)
-        return PermutationTest(observed, hits / total, int(n), "exact", total, extreme / total)
-    rng = _generator(seed)
-    shuffled = rng.permuted(np.tile(pooled, (int(resamples), 1)), axis=1)
-    null = shuffled[:, :n_a].mean(axis=1) - shuffled[:, n_a:].mean(axis=1)
-    hits, _ = _two_sided(observed, null)
-    p = (1 + hits) / (1 + int(resamples))
-    return PermutationTest(observed, p, int(n), "monte-carlo", int(resamples), 1 / (1 + int(resamples)))
+        return _exact(observed, sums / n_a - (pooled.sum() - sums) / (n - n_a), int(n))
+    shuffled = _generator(seed).permuted(np.tile(pooled, (int(resamples), 1)), axis=1)
+    return _monte_carlo(observed, shuffled[:, :n_a].mean(axis=1) - shuffled[:, n_a:].mean(axis=1), int(n))
 
 
 def adjust(p_values: Any, method: str = "holm") -> np.ndarray:
