@@ -51,11 +51,11 @@ def robustness(
         )
     chosen = [by_name[name] for name in protocols] if protocols else list(DEFAULT_GRID)
     console = Console(stderr=True, quiet=quiet)
-    source_evaluation = _suite_evaluation(store)
+    source_protocols = _cell_protocols(store)
     stores: dict[str, Path] = {}
     seconds: dict[str, float] = {}
     for protocol in chosen:
-        if source_evaluation is not None and protocol.matches(source_evaluation):
+        if source_protocols and all(protocol.matches(own) for own in source_protocols):
             stores[protocol.name] = store
             console.print(f"[bold]{protocol.name}[/]: the store's own evaluation (reused)", highlight=False)
             continue
@@ -82,18 +82,22 @@ def robustness(
     console.print(f"wrote {escape(str(out / 'robustness.json'))}", highlight=False)
 
 
-def _suite_evaluation(store: Path) -> dict | None:
-    """The store's suite-wide ``[evaluation]``; ``None`` where an agent entry set its own (never reused)."""
+def _cell_protocols(store: Path) -> list[dict]:
+    """The variability and alignment each cell of the store's latest run was evaluated with (its own)."""
     from synbench.store import Store
 
     opened = Store.open(store)
     try:
-        suite = opened.latest_run()["suite"]
+        cells = opened.cells(opened.latest_run()["cells"])
     finally:
         opened.close()
-    if any(isinstance(entry, dict) and entry.get("evaluation") for entry in suite.get("agents") or ()):
-        return None
-    return dict(suite.get("evaluation") or {})
+    return [
+        {
+            "variability": {k: v for k, v in cell["variability"].items() if v is not None},
+            "align": cell["align"],
+        }
+        for cell in cells
+    ]
 
 
 def _evaluate(
