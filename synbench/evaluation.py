@@ -490,6 +490,13 @@ def _steps_hint(c: _Configured) -> list[int]:
 # --------------------------------------------------------------------------------------------------
 # Cells
 # --------------------------------------------------------------------------------------------------
+def _kept_sweep(sweep: tuple[str, Any] | None, params: dict[str, Any]) -> tuple[str, Any] | None:
+    """A store cell's sweep ``(param, value)``, kept while the evaluated cell has that value of it."""
+    if sweep is None or params.get(sweep[0]) != sweep[1]:
+        return None
+    return sweep
+
+
 def _cell(c: _Configured, suite: Suite, plugins: Plugins, options: EvaluateOptions) -> Cell:
     where = f"{c.run.origin} ('{c.label}')"
     entry = next(i for i, a in enumerate(suite.agents) if a.label == c.label)
@@ -536,6 +543,7 @@ def _cell(c: _Configured, suite: Suite, plugins: Plugins, options: EvaluateOptio
         keep_models="none",
         episode_steps=episode_steps,
         evaluated=evaluated,
+        sweep=_kept_sweep(c.run.sweep, params),  # not part of the id: the same cells as before
     )
 
 

@@ -62,6 +62,8 @@ class SourceRun:
         variability: the cell's own ``evaluation.variability`` table where it differs from that run's
             (a profile's ``agents_evaluation``, an entry's ``evaluation``; a store), else ``None``.
         metrics: the store's suite ``metrics`` list (a store), else ``None``.
+        sweep: ``(parameter, value)`` where the store's cell was one value of a sweep (a store), else
+            ``None``: the evaluated cell keeps it, so the reports' sweep views and trends read it too.
         final: the file that is the run's final model (rl-zoo3: ``<env id>.zip``), if any.
         details: provenance for the store (original cell id, training seed, rl-zoo3 config, …).
         notes: what was left out and why.
@@ -83,6 +85,7 @@ class SourceRun:
     evaluation: dict[str, Any] | None = None
     variability: dict[str, Any] | None = None
     metrics: list[str] | None = None
+    sweep: tuple[str, Any] | None = None
     final: Path | None = None
     details: dict[str, Any] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -372,6 +375,7 @@ def store_runs(root: Path) -> list[SourceRun]:
                     evaluation=dict(run["suite"].get("evaluation") or {}),
                     variability=_own_variability(specs.get(cell["id"], {}), run["suite"]),
                     metrics=list(run["suite"].get("metrics") or []),
+                    sweep=tuple(cell["sweep"]) if cell.get("sweep") else None,
                     details={"store": str(root), "cell": cell["id"]},
                 )
             )
