@@ -51,7 +51,7 @@ def robustness(
         )
     chosen = [by_name[name] for name in protocols] if protocols else list(DEFAULT_GRID)
     console = Console(stderr=True, quiet=quiet)
-    source_protocols = _cell_protocols(store)
+    source_protocols = _cell_protocols(store) if _current_metrics(store) else []
     stores: dict[str, Path] = {}
     seconds: dict[str, float] = {}
     for protocol in chosen:
@@ -80,6 +80,25 @@ def robustness(
     if not quiet:
         Console().print(_table(rows, [p.name for p in chosen]))
     console.print(f"wrote {escape(str(out / 'robustness.json'))}", highlight=False)
+
+
+def _current_metrics(store: Path) -> bool:
+    """Whether the store holds the run-level metrics an evaluation would compute now.
+
+    A store written before a metric was added lacks its values (and its claims); reusing it for its own
+    protocol would leave that claim untested there, so such a store is evaluated again like any protocol.
+    """
+    from synbench.plugins import load_plugins
+    from synbench.store import Store
+
+    opened = Store.open(store)
+    try:
+        run = opened.latest_run()
+    finally:
+        opened.close()
+    stored = {row["name"] for row in run["metric_table"]["run"]}
+    table = load_plugins().metric_table(run["suite"].get("metrics") or None).as_dict()  # [] = every metric
+    return stored >= {row["name"] for row in table["run"]}
 
 
 def _cell_protocols(store: Path) -> list[dict]:
