@@ -267,7 +267,7 @@ def _p(test: Mapping[str, Any] | None, key: str = "p") -> str:
     if not test or test.get(key) is None:
         return "—"
     adjusted = test.get(f"{key}_adjusted")
-    return f"{test[key]:.2g}" if adjusted is None else f"{test[key]:.2g} ({adjusted:.2g})"
+    return f"{test[key]:.2g}" if adjusted is None else f"{test[key]:.2g}, adjusted {adjusted:.2g}"
 
 
 def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
@@ -597,7 +597,7 @@ def robustness_lines(document: Mapping[str, Any]) -> list[str]:
             "",
             "Cost: "
             + ", ".join(f"{markdown(k)} {v:,.0f} s" for k, v in cost.items())
-            + " of the evaluated cells' own time (a protocol the store already held costs nothing).",
+            + " of the evaluated cells' own time per protocol (0: the store itself was reused).",
         ]
     return [*out, ""]
 

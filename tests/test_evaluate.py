@@ -334,10 +334,8 @@ def test_the_robustness_check_reevaluates_the_kept_models_under_each_protocol(ke
     assert "Claims across the evaluation protocols" in result.stdout
     again = run_cli(*args)  # resumable: every cell is done, nothing is evaluated twice
     assert again.returncode == 0, again.stderr
-    assert json.loads((out / "robustness.json").read_text())["cell_seconds"] == {
-        "none": 0.0,
-        "signal-0.1": 0.0,
-    }
+    cost = json.loads((out / "robustness.json").read_text())["cell_seconds"]
+    assert cost == document["cell_seconds"] and all(v > 0 for v in cost.values())  # the stores' own times
     refused = run_cli("robustness", str(kept_store), "--out", str(out), "--protocol", "motor-9")
     assert (
         refused.returncode == 2 and "unknown protocol 'motor-9'; the grid's protocols: none" in refused.stderr

@@ -56,12 +56,13 @@ def robustness(
     seconds: dict[str, float] = {}
     for protocol in chosen:
         if source_protocols and all(protocol.matches(own) for own in source_protocols):
-            stores[protocol.name] = store
+            stores[protocol.name], seconds[protocol.name] = store, 0.0
             console.print(f"[bold]{protocol.name}[/]: the store's own evaluation (reused)", highlight=False)
             continue
-        stores[protocol.name], seconds[protocol.name] = _evaluate(
+        stores[protocol.name] = _evaluate(
             store, out / protocol.name, protocol.sets, workers, executor, console
         )
+        seconds[protocol.name] = _cell_seconds(stores[protocol.name])
     reports = {name: _report(path) for name, path in stores.items()}
     rows = robustness_table(reports)
     document = {
@@ -72,7 +73,7 @@ def robustness(
             {"name": p.name, "description": p.description, "sets": list(p.sets), "store": str(stores[p.name])}
             for p in chosen
         ],
-        "cell_seconds": seconds,  # the evaluated cells' own time in this invocation (0: all were done)
+        "cell_seconds": seconds,  # per protocol, its cells' own evaluation time (0: the store reused)
         "verdicts": VERDICTS,
         "claims": rows,
     }
@@ -121,8 +122,8 @@ def _cell_protocols(store: Path) -> list[dict]:
 
 def _evaluate(
     store: Path, out: Path, sets: tuple[str, ...], workers: str, executor: str, console: Console
-) -> tuple[Path, float]:
-    """``synbench evaluate STORE --set … --out OUT``, in this process: OUT and the cells' seconds."""
+) -> Path:
+    """``synbench evaluate STORE --set … --out OUT``, in this process; returns OUT."""
     from synbench.cli.run import ProgressLines, _print_line
     from synbench.errors import SynbenchError
     from synbench.evaluation import EvaluateOptions, plan_evaluation
@@ -153,8 +154,19 @@ def _evaluate(
                 f"{out}: {len(failed)} of {len(outcomes)} cells failed ({failed[0].cell_id}: "
                 f"{failed[0].error}); re-run the same command to retry them"
             )
-        return out, sum(o.seconds for o in outcomes)
-    return out, 0.0
+    return out
+
+
+def _cell_seconds(path: Path) -> float:
+    """The training + evaluation seconds the store's cells recorded (the cost of a protocol)."""
+    from synbench.store import Store
+
+    opened = Store.open(path)
+    try:
+        cells = opened.cells(opened.latest_run()["cells"])
+    finally:
+        opened.close()
+    return float(sum((c.get("train_seconds") or 0.0) + (c.get("eval_seconds") or 0.0) for c in cells))
 
 
 def _report(path: Path) -> dict:
