@@ -137,3 +137,40 @@ def test_every_flag_reason_the_analysis_writes_is_counted_by_name() -> None:
     assert text is not None and "(;" not in text
     assert text.startswith("5 of 5 checkpoints flagged (1 near-static, 1 flat signal, 1 undefined synergy, ")
     assert "1 rollouts too short: ended before the synergy window" in text
+
+
+def test_the_summary_says_when_no_exact_test_could_reach_the_level() -> None:
+    from synbench_reports.tables import comparison_lines
+
+    def report(floor: float) -> dict:
+        metric = {"mean": 1.0, "sd": 0.1}
+        return {
+            "metrics": [],
+            "tables": [
+                {
+                    "agent": "A",
+                    "rows": [
+                        {"algorithm": "a", "metrics": {"fsa": metric}},
+                        {"algorithm": "b", "metrics": {"fsa": metric}},
+                    ],
+                    "directions": {"fsa": "higher"},
+                    "labels": {"fsa": "FSA"},
+                    "comparisons": [
+                        {
+                            "metric": "fsa",
+                            "a": "a",
+                            "b": "b",
+                            "p_value": 0.2,
+                            "p_holm": 0.2,
+                            "p_min_exact": floor,
+                        }
+                    ],
+                }
+            ],
+        }
+
+    assert comparison_lines(report(0.1))[-1] == (
+        "With these seeds no exact two-group test can give p below 0.1 (2 / C(n_a + n_b, n_a)): a smaller p "
+        "rests on the test's normality assumption alone."
+    )
+    assert "no exact two-group test" not in comparison_lines(report(2 / 252))[-1]  # 5 vs 5: 0.0079

@@ -231,13 +231,15 @@ def comparison_lines(report: Mapping[str, Any]) -> list[str]:
     Only the main columns' comparisons; the line names the better algorithm in the column's direction
     (or the higher one where the metric has no direction) and gives both means ± sd.
     """
-    lines, total, low, low_holm = [], 0, 0, 0
+    lines, total, low, low_holm, floors = [], 0, 0, 0, []
     for table in report["tables"]:
         rows = {r["algorithm"]: r for r in table["rows"]}
         for c in table["comparisons"]:
             if c.get("holm_group", "columns") != "columns" or c["p_value"] is None:
                 continue
             total += 1
+            if c.get("p_min_exact") is not None:
+                floors.append(c["p_min_exact"])
             if c["p_value"] >= SIGNIFICANCE:
                 continue
             low += 1
@@ -267,6 +269,11 @@ def comparison_lines(report: Mapping[str, Any]) -> list[str]:
             f"{low} of {total} comparisons between algorithms have p < {SIGNIFICANCE:g} ({low_holm} after "
             f"{_family_words(report)}); every p-value is in its configuration's table."
         )
+        if floors and min(floors) >= SIGNIFICANCE:
+            lines.append(
+                f"With these seeds no exact two-group test can give p below {min(floors):.2g} (2 / C(n_a + "
+                "n_b, n_a)): a smaller p rests on the test's normality assumption alone."
+            )
     return lines
 
 
