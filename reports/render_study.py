@@ -548,7 +548,7 @@ def render(
     text = readme(name, study, report, json.loads(claims_text), timing, loads, commit, head, untimed)
     written = ["report.html", "report.md", "suite.toml", "claims.json", "README.md"]
     if robustness is not None:
-        document = json.loads(robustness.read_text(encoding="utf-8"))
+        document = without_machine_paths(json.loads(robustness.read_text(encoding="utf-8")))
         (out / "robustness.json").write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
         text = text.replace("## Reading\n", "\n".join(robustness_lines(document)) + "\n## Reading\n", 1)
         written.append("robustness.json")
@@ -557,6 +557,20 @@ def render(
         text = keep_reading(text, previous.read_text(encoding="utf-8"))
     previous.write_text(text, encoding="utf-8")
     return [out / f for f in written]
+
+
+def without_machine_paths(document: dict[str, Any]) -> dict[str, Any]:
+    """A robustness document with the paths of the machine it ran on replaced by their roles.
+
+    The source store becomes ``<store>`` and each protocol's store ``<robustness>/<protocol>`` (or
+    ``<store>`` where the store itself was reused): a committed study names no directory of its author's.
+    """
+    source = document.get("source")
+    for protocol in document.get("protocols", []):
+        reused = protocol.get("store") == source
+        protocol["store"] = "<store>" if reused else f"<robustness>/{protocol['name']}"
+    document["source"] = "<store>"
+    return document
 
 
 def robustness_lines(document: Mapping[str, Any]) -> list[str]:

@@ -293,3 +293,16 @@ def test_a_robustness_document_renders_as_a_table_with_escaped_labels(render):
     )
     assert "| x | n/a | + | — | inconclusive |" in lines
     assert any(line.startswith("Cost: none 120 s") for line in lines)
+
+
+def test_a_committed_robustness_document_names_no_directory_of_the_machine(render):
+    document = {
+        "source": "/home/me/results/torque",
+        "protocols": [
+            {"name": "none", "store": "/home/me/results/torque-robustness/none"},
+            {"name": "motor-0.02", "store": "/home/me/results/torque"},
+        ],
+    }
+    clean = render.without_machine_paths(document)
+    assert clean["source"] == "<store>"
+    assert [p["store"] for p in clean["protocols"]] == ["<robustness>/none", "<store>"]
