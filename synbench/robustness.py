@@ -63,7 +63,11 @@ class Protocol:
     align: str | None = None
 
     def matches(self, evaluation: Mapping[str, Any]) -> bool:
-        """Whether a store evaluated with ``evaluation`` (its suite's table) already is this protocol."""
+        """Whether an evaluation with ``evaluation`` (``variability`` and ``align`` keys) is this protocol.
+
+        ``synbench robustness`` asks it of every cell of the store (each cell's own settings); a missing
+        key is the default (no variability, peak alignment).
+        """
         have = evaluation.get("variability") or {"kind": "none"}
         if self.variability is not None and dict(have) != dict(self.variability):
             return False
