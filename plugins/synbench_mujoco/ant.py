@@ -1,4 +1,4 @@
-"""Ant (thesis ICRA Paper 2, ch. 3, Fig. 3.1E/F and 3.2D; reference/original-code.md §4.8): the agent ``ant``.
+"""Ant (thesis ICRA Paper 2, ch. 3, Fig. 3.1E/F and 3.2D; the thesis's public code): the agent ``ant``.
 
 The model (assets/ant.xml) is the thesis's long-legged ant ``ant_run.xml``: a 3 kg sphere torso on a free
 joint, four legs of density-5 capsules (0.28 m aux + 0.28 m upper leg + 1.27 m lower leg), 8 motor-driven

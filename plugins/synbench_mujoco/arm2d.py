@@ -1,4 +1,4 @@
-"""Arm2D (thesis ch. 3, ICRA Paper 2; reference/original-code.md §4.5): the agent ``arm2d``, line tracking.
+"""Arm2D (thesis ch. 3, ICRA Paper 2; the thesis's public code): the agent ``arm2d``, line tracking.
 
 Also home of :class:`TrackingArmEnv`, the base of both arm envs (``arm2d`` and ``arm3d``): a fingertip that
 tracks a target moving once per env step, with the reward computed **before** the simulation, as the
@@ -88,7 +88,7 @@ FRAME_SKIP = 2
 DT = 0.02  # s per env step: timestep 0.01 × FRAME_SKIP (checked against the model in the tests)
 DOF_CHOICES = (2, 4, 6, 8)
 LINKS: dict[int, tuple[int, int]] = {2: (1, 1), 4: (2, 2), 6: (2, 4), 8: (4, 4)}
-"""dof → (number of upper-arm links, number of forearm links), reference/original-code.md §4.5."""
+"""dof → (number of upper-arm links, number of forearm links), as in the thesis's public code."""
 WINDOW = WindowSpec(kind="fixed", start=300, length=400)
 TRACKED_SITE = "fingertip"
 RESET_QPOS_NOISE = 0.1  # rad: half-width of the uniform joint-angle noise at reset (both arms)
@@ -173,7 +173,7 @@ class TrackingArmEnv(MujocoRobotEnv):
     (:meth:`task_jacobian`), from which synbench records ``tracked_point``, ``target`` and
     ``task_jacobian``.
 
-    Reset (reference/original-code.md §4.5, §4.6): the clock to 0 and the target to
+    Reset (as the thesis's public code resets its arms): the clock to 0 and the target to
     :meth:`_initial_target`; ``qpos = init_qpos + U(±0.1)``, ``qvel = U(±0.005)``, drawn in that order.
 
     Subclasses provide :meth:`target_at`, :meth:`_ctrl_cost` and :meth:`_get_obs`, and may override

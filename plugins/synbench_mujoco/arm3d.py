@@ -1,4 +1,4 @@
-"""Arm3D (thesis ch. 2.3 and 3; reference/original-code.md §4.6): the agent ``arm3d``, target tracking.
+"""Arm3D (thesis ch. 2.3 and 3; the thesis's public code): the agent ``arm3d``, target tracking.
 
 The model (assets/arm3d.xml) is the thesis's 7-DOF human-like arm: shoulder at (−0.15, 0, 0.6), upper arm
 0.345 m (1.978 kg) hanging down, forearm 0.225 m (1.183 kg) and palm 0.09 m (0.445 kg) pointing along +x at
@@ -119,7 +119,7 @@ DOF_JOINTS: dict[int, tuple[str, ...]] = {
     6: ("s_abduction", "s_flexion", "s_rotation", "e_flexion", "w_abduction", "w_flexion"),
     7: ALL_JOINTS,
 }
-"""dof → the actuated joints (and their motors), in action order (reference/original-code.md §4.6)."""
+"""dof → the actuated joints (and their motors), in action order (as the thesis's public code orders them)."""
 SCALED_BODIES = ("upperarm", "forearm", "palm")
 BASE_GEAR = 100.0  # N·m per unit ctrl
 TASKS = ("circle", "ellipse", "line")

@@ -1,4 +1,4 @@
-"""FullCheetah (reference/original-code.md §4.2–4.4): the agent ``fullcheetah``, task "run".
+"""FullCheetah (the thesis's public code, JiazhengChai/synergyDRL): the agent ``fullcheetah``, task "run".
 
 The model (assets/full_cheetah.xml, §4.2) is a planar cheetah with four legs: the root joints rootx
 (slide), rootz (slide) and rooty (hinge), and 12 motor-driven hinges about y, HalfCheetah's six per side

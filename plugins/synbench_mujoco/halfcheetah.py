@@ -1,4 +1,4 @@
-"""HalfCheetah (reference/original-code.md §4.1, §4.7): the agent ``halfcheetah``, tasks "run" and "squat".
+"""HalfCheetah (the thesis's public code): the agent ``halfcheetah``, tasks "run" and "squat".
 
 The model is Gymnasium's ``half_cheetah.xml`` (assets/half_cheetah.xml): a planar cheetah on the root
 joints rootx (slide), rootz (slide) and rooty (hinge), with up to 6 motor-driven hinges; timestep 0.01 s,

@@ -71,7 +71,7 @@ def _h(name: str, default: Any, kind: str, description: str, **limits: Any) -> P
 
 
 # --------------------------------------------------------------------------------------------------
-# The tables (defaults from reference/original-code.md §5)
+# The tables (defaults of the thesis's public training scripts)
 # --------------------------------------------------------------------------------------------------
 _POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
 

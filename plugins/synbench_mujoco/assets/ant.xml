@@ -1,6 +1,6 @@
 <!-- synbench_mujoco: Ant base model (the thesis's AntRun, "regular" limbs).
 
-    Written from the numbers in reference/original-code.md §4.8, i.e. the thesis code's
+    Written from the numbers of the thesis code's
     softlearning/environments/gym/mujoco/assets/ant_run.xml (synergy_analysis @ 8a24bf4), which is
     Gymnasium's ant.xml with longer, weaker legs:
       - timestep 0.01 s, integrator RK4 (frame_skip 5 in synbench_mujoco/ant.py gives dt 0.05 s);

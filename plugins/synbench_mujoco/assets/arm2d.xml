@@ -1,6 +1,6 @@
 <!--
   Arm2D, the base model of synbench's agent "arm2d": the 2-DOF vertical arm of the thesis (ICRA Paper 2).
-  Every number is from reference/original-code.md §4.5 (the thesis code's vertical_arm.xml):
+  Every number is from the thesis code's vertical_arm.xml:
 
   - option: timestep 0.01 s, integrator RK4, gravity 9.81 m/s² along -z. With frame_skip 2 (set in
     arm2d.py) an env step is 0.02 s.

@@ -1,6 +1,6 @@
 <!--
   Arm3D, the base model of synbench's agent "arm3d": the 7-DOF human-like arm of the thesis (ch. 2.3, 3;
-  ICRA Paper 2). Every number is from reference/original-code.md §4.6 (the thesis code's real_arm7dof.xml):
+  ICRA Paper 2). Every number is from the thesis code's real_arm7dof.xml:
 
   - option: timestep 0.01 s, gravity 9.8 m/s² along -z, 20 solver iterations. With frame_skip 2 (set in
     arm3d.py) an env step is 0.02 s.

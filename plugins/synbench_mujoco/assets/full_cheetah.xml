@@ -1,6 +1,6 @@
 <!-- synbench_mujoco: FullCheetah model (thesis Paper 1 and 3).
 
-    Written from shared/reference/original-code.md §4.2 (the reference's assets/full_cheetah.xml in
+    Written from the thesis code's numbers (the reference's assets/full_cheetah.xml in
     JiazhengChai/synergy_analysis) and §4.1 (the per-leg joint table, shared with HalfCheetah):
 
     - planar, like HalfCheetah: root joints rootx (slide), rootz (slide), rooty (hinge); 12 actuated hinges,

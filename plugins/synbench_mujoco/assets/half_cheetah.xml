@@ -2,7 +2,7 @@
 
     Copied verbatim from Gymnasium 1.4.0, gymnasium/envs/mujoco/assets/half_cheetah.xml (the model of
     Gymnasium's HalfCheetah-v5; MIT licence, Farama Foundation). It carries the numbers of the thesis's
-    HalfCheetah (synergyDRL assets/half_cheetah.xml, see reference/original-code.md §4.1): timestep 0.01
+    HalfCheetah (synergyDRL assets/half_cheetah.xml): timestep 0.01
     (frame_skip 5 gives dt 0.05 s), settotalmass 14 kg, motor gears 120/90/60/120/60/30, ctrlrange [-1, 1],
     joint stiffness/damping 240/6, 180/4.5, 120/3, 180/4.5, 120/3, 60/1.5. Variants (Heavy HalfCheetah:
     every body's mass and inertia x 2, the thesis's settotalmass 28) are derived in code with mujoco.MjSpec
