@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -342,8 +343,24 @@ def ucm_analysis_of_checkpoint(
     )
 
 
+class _UCMValue:
+    """A metric whose value is one field of the checkpoint's UCM analysis (``result_value``), or ``None``.
+
+    ``None`` where the analysis does not apply (:func:`ucm_analysis_of_checkpoint`) or the field is not
+    finite (ΔVz at a bound: all variance in one subspace).
+    """
+
+    result_value: ClassVar[str]
+
+    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+        """The field of the checkpoint's UCM analysis, or ``None`` where it is not applicable."""
+        result = ucm_of_checkpoint(batch, agent, settings)
+        value = None if result is None else float(getattr(result, self.result_value))
+        return value if value is not None and np.isfinite(value) else None
+
+
 @dataclass(frozen=True)
-class UCMSynergyIndex:
+class UCMSynergyIndex(_UCMValue):
     """ΔV of the uncontrolled-manifold analysis over the synergy window (docs/metrics.md, "UCM")."""
 
     name: str = "ucm"
@@ -355,15 +372,11 @@ class UCMSynergyIndex:
     )
     label: str = "ΔV (UCM)"
     run_level: tuple[RunLevel, ...] = _extra("ucm")
-
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
-        """ΔV, or ``None`` where not applicable (see :func:`ucm_of_checkpoint`)."""
-        result = ucm_of_checkpoint(batch, agent, settings)
-        return None if result is None else result.delta_v
+    result_value: ClassVar[str] = "delta_v"
 
 
 @dataclass(frozen=True)
-class UCMSynergyIndexZ:
+class UCMSynergyIndexZ(_UCMValue):
     """ΔVz, the Fisher-type z-transform of ΔV (unbounded; for statistics across seeds)."""
 
     name: str = "ucm_z"
@@ -372,17 +385,11 @@ class UCMSynergyIndexZ:
     description: str = "UCM synergy index ΔV, Fisher z-transformed: ½ ln((ΔV + d/d_ORT) / (d/d_UCM − ΔV))"
     label: str = "ΔVz (UCM)"
     run_level: tuple[RunLevel, ...] = _extra("ucm_z")
-
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
-        """ΔVz; ``None`` where ΔV is not applicable or sits at a bound (all variance in one subspace)."""
-        result = ucm_of_checkpoint(batch, agent, settings)
-        if result is None or not np.isfinite(result.delta_v_z):
-            return None
-        return result.delta_v_z
+    result_value: ClassVar[str] = "delta_v_z"
 
 
 @dataclass(frozen=True)
-class UCMSynergyIndexZ0:
+class UCMSynergyIndexZ0(_UCMValue):
     """ΔVz₀ = ΔVz − ½ ln(d_UCM/d_ORT): 0 for isotropic scatter at every d, so comparable across DOF."""
 
     name: str = "ucm_z0"
@@ -394,17 +401,11 @@ class UCMSynergyIndexZ0:
     )
     label: str = "ΔVz₀ (UCM)"
     run_level: tuple[RunLevel, ...] = _extra("ucm_z0")
-
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
-        """ΔVz₀; ``None`` where ΔV is not applicable or sits at a bound."""
-        result = ucm_of_checkpoint(batch, agent, settings)
-        if result is None or not np.isfinite(result.delta_v_z0):
-            return None
-        return result.delta_v_z0
+    result_value: ClassVar[str] = "delta_v_z0"
 
 
 @dataclass(frozen=True)
-class UCMCovariation:
+class UCMCovariation(_UCMValue):
     """ΔV − ΔV_shuffled: what the covariation between joints adds to ΔV (the shuffled-trials control)."""
 
     name: str = "ucm_excess"
@@ -416,13 +417,7 @@ class UCMCovariation:
     )
     label: str = "ΔV − shuffled (UCM)"
     run_level: tuple[RunLevel, ...] = _extra("ucm_excess")
-
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
-        """ΔV − ΔV_shuffled; ``None`` where ΔV is not applicable."""
-        result = ucm_of_checkpoint(batch, agent, settings)
-        if result is None or not np.isfinite(result.delta_v_excess):
-            return None
-        return result.delta_v_excess
+    result_value: ClassVar[str] = "delta_v_excess"
 
 
 STANDARD_METRICS = (
