@@ -41,8 +41,9 @@ import synbench.cell_runner
 from synbench.cell_runner import CellRunner
 from synbench.cells import Cell, Schedule, expand_cells
 from synbench.collector import RolloutCollector
+from synbench.planning import Plan
 from synbench.plugins import create_plugin_manager
-from synbench.runner import RunPlan, execute
+from synbench.runner import execute
 from synbench.store import StoreWriter
 from synbench.suite import Suite, load_suite
 
@@ -151,7 +152,7 @@ def measure(
     )
     previous = torch.get_num_threads()
     with tempfile.TemporaryDirectory() as tmp, Phases().patched() as phases:
-        plan = RunPlan(suite, [short], Path(tmp) / "out", [short], [])
+        plan = Plan(suite, [short], Path(tmp) / "out", [short], [])
         outcomes = execute(plan, workers=1, threads=1)
     torch.set_num_threads(previous)
     if outcomes[0].status != "done":

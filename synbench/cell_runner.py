@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from synbench.api import Policy, TrainContext
+from synbench.cell import Cell
 from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
-from synbench.cells import Cell
 from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
 from synbench.metric_table import run_level_values

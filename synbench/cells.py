@@ -6,127 +6,60 @@ carries the typed :class:`~synbench.api.EvaluationSettings` and the :class:`Sche
 
 from __future__ import annotations
 
-import hashlib
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from synbench.api import (
-    AgentInfo,
-    Algorithm,
-    EvaluationSettings,
-    WindowSpec,
-    checked_schedule,
-    resolve_parameters,
-)
+from synbench.api import AgentInfo, Algorithm, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
+from synbench.cell import (
+    ADDED_EVALUATION_KEYS,
+    Cell,
+    Schedule,
+    cell_id,
+    id_evaluation_table,
+    id_hyperparameters,
+    training_payload,
+)
 from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError
-from synbench.plugins import Plugins
 from synbench.suite import Evaluation, Suite, Training
 from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.plugins import Plugins
+
+__all__ = [
+    "ADDED_EVALUATION_KEYS",
+    "MAX_CELLS",
+    "AgentConfiguration",
+    "Cell",
+    "Schedule",
+    "agent_configurations",
+    "check_configuration",
+    "configure_agent",
+    "episode_limit",
+    "evaluation_settings",
+    "expand_cells",
+    "id_evaluation_table",
+    "id_hyperparameters",
+    "variability_setting",
+]
+
+_cell_id = cell_id  # the name it had before synbench.cell (kept for code that imported it)
 
 MAX_CELLS = 100_000
 """Most cells one suite may expand into (configurations × algorithms × seeds), so that a mistyped count
 is refused instead of filling memory with cells."""
 
 
-@dataclass(frozen=True)
-class Schedule:
-    """When an algorithm hands out checkpoints, in env steps.
-
-    Attributes:
-        total_steps: training budget in env steps (0 for a controller without training).
-        checkpoints: strictly ascending env steps >= 0, the last equal to ``total_steps``.
-
-    Raises:
-        ValueError: if the checkpoints break those guarantees (:func:`synbench.api.checked_schedule`, the
-            same check as :class:`~synbench.api.TrainContext`'s).
-    """
-
-    total_steps: int
-    checkpoints: tuple[int, ...]
-
-    def __post_init__(self) -> None:
-        checked = checked_schedule(self.total_steps, self.checkpoints, "Schedule")
-        object.__setattr__(self, "checkpoints", checked)
-
-    @classmethod
-    def for_algorithm(cls, algorithm: Algorithm, training: Training) -> Schedule:
-        """The suite's schedule, or one checkpoint at step 0 for an algorithm that does not train."""
-        if not algorithm.needs_training:
-            return cls(0, (0,))
-        return cls(training.steps, training.schedule())
-
-
-@dataclass(frozen=True)
-class Cell:
-    """One unit of work: an agent configuration × an algorithm × a seed.
-
-    Attributes:
-        id: stable id: label, algorithm, seed and a hash of everything that affects the numbers.
-        agent: agent name; ``agent_params`` its resolved parameters; ``agent_label`` its table label.
-        algorithm: algorithm name; ``hyperparameters`` its resolved hyperparameters (defaults merged).
-        seed: training seed.
-        schedule: the checkpoints this cell's algorithm hands out (env steps).
-        settings: how each checkpoint is evaluated (the agent's window with the suite's overrides).
-        performance: the agent's performance kind.
-        device: torch device.
-        actuators: actuator names in action order (``AgentInfo.actuator_names``; spatial-synergy labels).
-        joint_pairs: the agent's named joint pairs as indices into ``actuators`` (e.g. ``gait_phase``).
-        dt: seconds per env step.
-        sweep: ``(parameter, value)`` if this configuration is one value of a suite's sweep, else ``None``.
-        keep_models: ``training.keep_models``, which model files the run keeps (not part of the id).
-        episode_steps: the env's episode length (``env.spec.max_episode_steps``), which ends every
-            rollout that reaches it, or ``None`` if the env has none (not part of the id).
-        evaluated: ``None`` for a cell that trains; for a cell of ``synbench evaluate``, what it evaluates
-            instead (:mod:`synbench.evaluation`): ``not_trained`` (true), ``source`` (its kind and origin),
-            and ``checkpoints``, one ``{step, path, sha256, bytes, step_source}`` per model file, whose
-            SHA-256 the cell's id hashes, or ``controller`` (true) for an algorithm that does not train,
-            which is run again.
-    """
-
-    id: str
-    agent: str
-    agent_label: str
-    agent_params: dict[str, Any]
-    algorithm: str
-    hyperparameters: dict[str, Any]
-    seed: int
-    schedule: Schedule
-    settings: EvaluationSettings
-    performance: str = "distance"
-    device: str = "cpu"
-    actuators: tuple[str, ...] = ()
-    joint_pairs: dict[str, tuple[int, int]] = field(default_factory=dict)
-    dt: float | None = None
-    sweep: tuple[str, Any] | None = None
-    keep_models: str = "all"
-    episode_steps: int | None = None
-    evaluated: dict[str, Any] | None = None
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready form (the store's ``spec_json``)."""
-        data = asdict(self)
-        del data["schedule"]
-        data["total_steps"] = self.schedule.total_steps
-        data["checkpoints"] = list(self.schedule.checkpoints)
-        return data
-
-
 def _label(name: str, params: Mapping[str, Any], given: Mapping[str, Any]) -> str:
     if not given:
         return name
     return name + "(" + ",".join(f"{k}={params[k]}" for k in sorted(given)) + ")"
-
-
-def _cell_id(label: str, algorithm: str, seed: int, payload: Mapping[str, Any]) -> str:
-    digest = hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:10]
-    safe = "".join(ch if ch.isalnum() or ch in "-_.=" else "_" for ch in label)
-    return f"{safe}-{algorithm}-s{seed}-{digest}"
 
 
 @dataclass(frozen=True)
@@ -202,24 +135,6 @@ def variability_setting(evaluation: Evaluation) -> Variability:
     return Variability(kind=table.kind, std=getattr(table, "std", None), scale=getattr(table, "scale", None))
 
 
-ADDED_EVALUATION_KEYS = {
-    "degenerate_spread": 1e-3,
-    "batched_rollouts": False,
-    "variability": {"kind": "none"},
-}
-"""``[evaluation]`` keys added after synbench 0.1.0, with their defaults: they enter a cell's id only when a
-suite sets them to another value, so the ids (and stored results) of existing suites stay valid."""
-
-
-def id_evaluation_table(evaluation: Evaluation) -> dict[str, Any]:
-    """The ``[evaluation]`` table as a cell id hashes it (see :data:`ADDED_EVALUATION_KEYS`)."""
-    table = evaluation.model_dump()
-    for key, default in ADDED_EVALUATION_KEYS.items():
-        if table.get(key) == default:
-            del table[key]
-    return table
-
-
 def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | None = None) -> list[Cell]:
     """Resolve names and parameters against the plugins and expand the suite into cells.
 
@@ -232,71 +147,46 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         SynbenchError: for unknown names, invalid parameters, a schedule an algorithm cannot
             checkpoint on, or an algorithm that cannot drive an agent.
     """
-    source = suite.source
     chosen = _chosen_algorithms(suite, plugins, algorithms)
     hyperparameters = {name: _resolve_hyperparameters(plugins, suite, name) for name in chosen}
-    schedules: dict[tuple[str, Training], Schedule] = {}
-
-    def schedule_for(name: str, training: Training, where: str) -> Schedule:
-        if (name, training) not in schedules:
-            algorithm = plugins.algorithms.get(name)
-            _check_schedule(algorithm, suite, name, hyperparameters[name], training, where)
-            schedules[name, training] = Schedule.for_algorithm(algorithm, training)
-        return schedules[name, training]
-
+    schedules = _Schedules(suite, plugins, hyperparameters)
     for name in chosen:
-        schedule_for(name, suite.training, "training")
-    for position, metric in enumerate(suite.metrics):
-        try:
-            plugins.metrics.get(metric)
-        except UnknownNameError as exc:
-            raise SuiteError(f"{source}: metrics[{position}]: {exc}") from None
+        schedules.get(name, suite.training, "training")
+    _check_metric_names(suite, plugins)
     configurations = agent_configurations(suite)
-    count = len(configurations) * len(chosen) * len(suite.seed_list())
-    if count > MAX_CELLS:
-        raise SuiteError(
-            f"{source}: the suite expands into {count:,} cells ({len(configurations)} agent configurations "
-            f"× {len(chosen)} algorithms × {len(suite.seed_list())} seeds), more than {MAX_CELLS:,}; use "
-            "fewer seeds or sweep values, or split the suite"
-        )
+    _check_cell_count(suite, len(configurations), len(chosen))
     labels: dict[str, tuple[str, tuple[Any, ...]]] = {}
-    # the id hashes the suite's own tables, so ids stay stable however the settings are represented
-    # (an entry's own variability is hashed as part of its evaluation table)
     cells = []
     for config in configurations:
-        agent_name, label, given = config.name, config.label, config.params
         training = config.training or suite.training
         evaluation = config.evaluation or suite.evaluation
-        evaluation_table = id_evaluation_table(evaluation)
-        where = f"{source}: agents[{config.entry}] ('{agent_name}')"
+        where = f"{suite.source}: agents[{config.entry}] ('{config.name}')"
         agent, params, info, settings = configure_agent(
-            plugins, evaluation, agent_name, given, where, f"{source}: agents[{config.entry}].name"
+            plugins,
+            evaluation,
+            config.name,
+            config.params,
+            where,
+            f"{suite.source}: agents[{config.entry}].name",
         )
-        label = label or _label(agent_name, params, given)
-        _check_unique(config, label, params, training, labels, source)
-        _check_sampling(plugins, chosen, settings, source)
+        label = config.label or _label(config.name, params, config.params)
+        _check_unique(config, label, params, training, labels, suite.source)
+        _check_sampling(plugins, chosen, settings, suite.source)
         episode_steps, pairs = check_configuration(plugins, chosen, agent, info, params, settings, where)
         for algo_name in chosen:
             hyper = hyperparameters[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)
-            schedule = schedule_for(algo_name, training, f"agents[{config.entry}].training")
+            schedule = schedules.get(algo_name, training, f"agents[{config.entry}].training")
             for seed in suite.seed_list():
-                # an entry without its own training hashes exactly what it always did (the suite's)
-                payload = {
-                    "agent": agent_name,
-                    "params": params,
-                    "algorithm": algo_name,
-                    "hyper": id_hyper,
-                    "seed": seed,
-                    "steps": training.steps,
-                    "schedule": training.schedule(),
-                    "evaluation": evaluation_table,
-                    "device": training.device,
-                }
+                # the id hashes the suite's own tables, so ids stay stable however the settings are
+                # represented (an entry's own variability is hashed as part of its evaluation table)
+                payload = training_payload(
+                    config.name, params, algo_name, id_hyper, seed, training, evaluation
+                )
                 cells.append(
                     Cell(
-                        id=_cell_id(label, algo_name, seed, payload),
-                        agent=agent_name,
+                        id=cell_id(label, algo_name, seed, payload),
+                        agent=config.name,
                         agent_label=label,
                         agent_params=params,
                         algorithm=algo_name,
@@ -315,6 +205,39 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                     )
                 )
     return cells
+
+
+class _Schedules:
+    """Each algorithm's :class:`Schedule` per training table, checked once (``schedule_problem``)."""
+
+    def __init__(self, suite: Suite, plugins: Plugins, hyperparameters: Mapping[str, dict[str, Any]]) -> None:
+        self.suite, self.plugins, self.hyperparameters = suite, plugins, hyperparameters
+        self.known: dict[tuple[str, Training], Schedule] = {}
+
+    def get(self, name: str, training: Training, where: str) -> Schedule:
+        if (name, training) not in self.known:
+            algorithm = self.plugins.algorithms.get(name)
+            _check_schedule(algorithm, self.suite, name, self.hyperparameters[name], training, where)
+            self.known[name, training] = Schedule.for_algorithm(algorithm, training)
+        return self.known[name, training]
+
+
+def _check_metric_names(suite: Suite, plugins: Plugins) -> None:
+    for position, metric in enumerate(suite.metrics):
+        try:
+            plugins.metrics.get(metric)
+        except UnknownNameError as exc:
+            raise SuiteError(f"{suite.source}: metrics[{position}]: {exc}") from None
+
+
+def _check_cell_count(suite: Suite, configurations: int, algorithms: int) -> None:
+    count = configurations * algorithms * len(suite.seed_list())
+    if count > MAX_CELLS:
+        raise SuiteError(
+            f"{suite.source}: the suite expands into {count:,} cells ({configurations} agent configurations "
+            f"× {algorithms} algorithms × {len(suite.seed_list())} seeds), more than {MAX_CELLS:,}; use "
+            "fewer seeds or sweep values, or split the suite"
+        )
 
 
 def configure_agent(
@@ -475,21 +398,6 @@ def _located(message: str, where: str, agent_name: str) -> str:
         return message
     own = f"agent '{agent_name}': "
     return f"{where}: {message[len(own) :] if message.startswith(own) else message}"
-
-
-def id_hyperparameters(algorithm: Any, hyperparameters: Mapping[str, Any]) -> dict[str, Any]:
-    """The resolved hyperparameters as a cell id hashes them.
-
-    An algorithm may declare ``added_hyperparameters``: hyperparameters added after results were stored,
-    with their defaults. At those values they are left out of the id (as :data:`ADDED_EVALUATION_KEYS`),
-    so that existing suites keep their cell ids and stored results.
-    """
-    added = dict(getattr(algorithm, "added_hyperparameters", None) or {})
-    return {
-        key: value
-        for key, value in hyperparameters.items()
-        if not (key in added and type(value) is type(added[key]) and value == added[key])
-    }
 
 
 def episode_limit(env: Any) -> int | None:

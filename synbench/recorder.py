@@ -18,9 +18,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
+from synbench.cell import Cell
 from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
 from synbench.cell_runner import CellOutcome
-from synbench.cells import Cell
 from synbench.store import StoreWriter
 
 NO_RESULT = "the executor ended without this cell's result; re-run the same command to retry it"

@@ -1,8 +1,9 @@
-"""Running a suite: expand it into cells, skip finished ones, execute the rest, report progress.
+"""Executing a plan: run its cells on an executor, write every result as it comes, report progress.
 
-This is the Python API behind ``synbench run``; the CLI is a thin wrapper over :func:`run_suite`. The
-process that calls :func:`execute` is the store's only writer: the executor brings every cell's
-messages back to it, and its main thread writes them (:class:`synbench.recorder.RunRecorder`).
+The plan comes from :mod:`synbench.planning` (``synbench run``, ``evaluate`` and ``robustness`` alike);
+:func:`run_suite` plans and executes a suite in one call. The process that calls :func:`execute` is the
+store's only writer: the executor brings every cell's messages back to it, and its main thread writes them
+(:class:`synbench.recorder.RunRecorder`).
 """
 
 from __future__ import annotations
@@ -12,96 +13,44 @@ import queue
 import threading
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from synbench import provenance
 from synbench.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
-from synbench.cells import Cell, expand_cells, variability_setting
-from synbench.executors import AttemptLost, available_cores, cell_threads, preferred_threads, worker_plan
+from synbench.cells import variability_setting
+from synbench.executors import AttemptLost
+from synbench.planning.plan import Plan
+from synbench.planning.resources import Resources, algorithm_threads, decide_resources
+from synbench.planning.run import plan_run
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.recorder import CellState, Progress, RunRecorder
-from synbench.selection import select_cells
-from synbench.store import Store, StoreWriter, check_output_dir, exclusive_run
-from synbench.suite import Suite, load_suite, with_seed_count
+from synbench.store import StoreWriter, check_output_dir, exclusive_run
+from synbench.suite import Suite
 from synbench.synergy_analysis import SYNERGY_METRICS
 
 __all__ = [
     "KEEP_MODELS",
     "CellState",
+    "Plan",
     "Progress",
     "RunPlan",
+    "algorithm_threads",
     "execute",
     "plan_run",
     "run_suite",
     "selected_metrics",
 ]
 
-
-@dataclass
-class RunPlan:
-    """A suite resolved into cells, with what is already done."""
-
-    suite: Suite
-    cells: list[Cell]
-    out: Path
-    to_run: list[Cell]
-    skipped: list[Cell]
-    suite_cells: int | None = None
-    """Cells of the whole suite (``None``: ``cells`` is the whole suite; else ``--only`` chose a slice)."""
-    provenance: dict[str, Any] = field(default_factory=dict)
-    """Recorded with the run's provenance (``synbench evaluate``: ``evaluated``, where models came from)."""
-    notes: list[str] = field(default_factory=list)
-    """What planning left out, and why (shown by the CLI)."""
-
+RunPlan = Plan
+"""The name :class:`synbench.planning.Plan` had before :mod:`synbench.planning` (kept for callers)."""
 
 KEEP_MODELS = ("all", "last", "none")
 """Values of ``training.keep_models`` and ``synbench run --keep-models``."""
 
 
-def plan_run(
-    suite_path: Path,
-    *,
-    profile: str | None = None,
-    algorithms: list[str] | None = None,
-    seeds: int | None = None,
-    out: Path | None = None,
-    force: bool = False,
-    plugins: Plugins | None = None,
-    only: list[str] | None = None,
-) -> RunPlan:
-    """Load, validate and expand a suite; decide which cells run (all with ``force``).
-
-    ``only`` holds ``KEY=V1,V2`` selectors (``--only``, see :func:`synbench.selection.select_cells`): the
-    plan then holds that slice of the suite's cells, with the ids they have in the whole suite.
-    """
-    plugins = plugins or create_plugin_manager()
-    # every check (the file, its profiles, --seeds, the cells) passes before a store is opened or created
-    suite = load_suite(suite_path, profile)
-    if seeds is not None:
-        suite = with_seed_count(suite, seeds)
-    all_cells = expand_cells(suite, plugins, algorithms)
-    cells = select_cells(all_cells, only)
-    out = Path(out) if out is not None else Path("results") / suite.suite.name
-    store_path = out / "synbench.db"
-    done: set[str] = set()
-    if out.exists() and not out.is_dir():
-        check_output_dir(out)  # raises: --out is a file
-    if store_path.exists():  # checked (schema, integrity) before anything is written, --force or not
-        store = Store.open(out)
-        try:
-            if not force:
-                done = store.done_cells(c.id for c in cells)
-        finally:
-            store.close()
-    to_run = [c for c in cells if c.id not in done]
-    skipped = [c for c in cells if c.id in done]
-    return RunPlan(suite, cells, out, to_run, skipped, len(all_cells) if only else None)
-
-
 def execute(
-    plan: RunPlan,
+    plan: Plan,
     *,
     workers: int | str = 1,
     executor: str = "local",
@@ -110,54 +59,42 @@ def execute(
     save_models: bool = True,
     threads: int | None = None,
     keep_models: str | None = None,
+    resources: Resources | None = None,
 ) -> list[CellOutcome]:
     """Run the plan's cells and return their outcomes (a failed cell never stops the others).
 
     Args:
-        plan: from :func:`plan_run`.
+        plan: from :func:`synbench.planning.plan_run` or :func:`synbench.planning.plan_evaluation`.
         workers: cells run at once, or ``"auto"``: min(cores, cells to run) (the CLI's default); see
-            :func:`synbench.executors.worker_plan`.
+            :func:`synbench.executors.worker_plan`. Ignored when ``resources`` is given.
         executor: the registered executor to use.
         plugins: the loaded plugins; workers rebuild exactly this set from ``plugins.selection``.
         on_progress: called about once per second with a :class:`Progress`.
         save_models: ``False``: no model files at all (as ``keep_models="none"``).
         threads: torch/JAX threads of every cell; ``None`` (the default): each algorithm's preferred
             count, capped at the cores per busy worker (:func:`synbench.executors.cell_threads`).
+            Ignored when ``resources`` is given.
         keep_models: ``"all"``, ``"last"`` or ``"none"`` for every cell; ``None``: each cell's
             ``training.keep_models`` from the suite.
+        resources: the workers and threads decided for the plan
+            (:func:`synbench.planning.decide_resources`, as the CLI prints them); default: decided here
+            from ``workers`` and ``threads`` by the same rule.
 
     Raises:
         ValueError: an invalid ``workers``, ``threads`` or ``keep_models``.
     """
     if keep_models is not None and keep_models not in KEEP_MODELS:
         raise ValueError(f"keep_models must be one of {', '.join(KEEP_MODELS)} (got {keep_models!r})")
-    chosen = worker_plan(workers, len(plan.to_run), threads=threads)
     plugins = plugins or create_plugin_manager()
-    per_algorithm = algorithm_threads(plan.to_run, chosen.workers, plugins, threads)
+    if resources is None:
+        resources = decide_resources(plan.to_run, plugins, workers, threads)
     runner = plugins.executors.get(executor)
     check_output_dir(plan.out)  # a file, under a file, read-only: refused before anything is written
     session = _session(runner) if plan.to_run else contextlib.nullcontext()
     with session, exclusive_run(plan.out):  # an unreachable cluster is refused before anything is written
         return _execute(
-            plan, chosen.workers, per_algorithm, runner, plugins, on_progress, save_models, keep_models
+            plan, resources.workers, resources.threads, runner, plugins, on_progress, save_models, keep_models
         )
-
-
-def algorithm_threads(
-    cells: list[Cell], workers: int, plugins: Plugins, threads: int | None = None, cores: int | None = None
-) -> dict[str, int]:
-    """The CPU threads of each algorithm's cells in a run of ``cells`` on ``workers`` workers.
-
-    ``threads`` for all when given; else each algorithm's ``preferred_threads`` capped at the cores per
-    busy worker (:func:`synbench.executors.cell_threads`).
-
-    Raises:
-        PluginError: an algorithm declares an invalid ``preferred_threads``.
-    """
-    cores = cores if cores is not None else available_cores()
-    names = dict.fromkeys(c.algorithm for c in cells)
-    preferred = {name: preferred_threads(plugins.algorithms.get(name)) for name in names}
-    return {name: cell_threads(preferred[name], workers, len(cells), cores, threads) for name in names}
 
 
 def _session(executor: Any) -> contextlib.AbstractContextManager:
@@ -170,7 +107,7 @@ _TRANSPORT_END = object()
 
 
 def _execute(
-    plan: RunPlan,
+    plan: Plan,
     workers: int,
     threads: dict[str, int],
     executor: Any,
@@ -206,7 +143,7 @@ def _execute(
         writer.close()
 
 
-def _own_variability(plan: RunPlan) -> dict[str, Any]:
+def _own_variability(plan: Plan) -> dict[str, Any]:
     """The provenance entry of the configurations whose own variability differs from the suite's.
 
     ``{"evaluation_variability_by_agent": {table label: variability}}`` for the entries that set their own
@@ -318,7 +255,7 @@ def selected_metrics(suite: Suite, plugins: Plugins) -> tuple[str, ...]:
     )
 
 
-def run_suite(suite_path: Path, **options: object) -> tuple[RunPlan, list[CellOutcome]]:
+def run_suite(suite_path: Path, **options: object) -> tuple[Plan, list[CellOutcome]]:
     """Plan and execute a suite in one call (keyword options of :func:`plan_run` and :func:`execute`)."""
     plan_keys = {"profile", "algorithms", "seeds", "out", "force", "only"}
     plan = plan_run(suite_path, **{k: v for k, v in options.items() if k in plan_keys})  # type: ignore[arg-type]

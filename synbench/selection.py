@@ -18,7 +18,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from synbench.cells import Cell
+from synbench.cell import Cell
 from synbench.errors import SynbenchError, did_you_mean
 
 if sys.version_info >= (3, 11):

@@ -7,7 +7,6 @@ algorithm names and parameters against the loaded plugins.
 
 from __future__ import annotations
 
-import copy
 import math
 import sys
 from pathlib import Path
@@ -25,6 +24,7 @@ from pydantic import (
 )
 
 from synbench.errors import SuiteError
+from synbench.overlay import overlay
 from synbench.parameter_kinds import DEVICE_WORDS, is_device
 from synbench.tolerance import check_key, parse_rule
 from synbench.variability import KINDS as VARIABILITY_KINDS
@@ -464,18 +464,8 @@ class Suite(_Strict):
         if override is None:
             return self.training
         return Training.model_validate(
-            _merge_training(self.training.model_dump(exclude_none=True), override.given())
+            overlay(self.training.model_dump(exclude_none=True), override.given(), "training")
         )
-
-
-def _merge_training(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    """``override``'s keys over ``base``'s; a schedule key in ``override`` replaces ``base``'s schedule."""
-    merged = dict(base)
-    if {"checkpoints", "checkpoint_every"} & set(override):
-        merged.pop("checkpoints", None)
-        merged.pop("checkpoint_every", None)
-    merged.update(override)
-    return merged
 
 
 # --------------------------------------------------------------------------------------------------
@@ -624,16 +614,6 @@ def read_toml(path: Path) -> dict[str, Any]:
     return data
 
 
-def _deep_merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
-    merged = copy.deepcopy(base)
-    for key, value in override.items():
-        if isinstance(value, dict) and isinstance(merged.get(key), dict):
-            merged[key] = _deep_merge(merged[key], value)
-        else:
-            merged[key] = copy.deepcopy(value)
-    return merged
-
-
 def _profiles(source: str, raw: dict[str, Any]) -> dict[str, Profile]:
     """Every ``[profiles.<name>]`` table validated on its own (its keys, types and ranges)."""
     profiles_raw = raw.get("profiles", {})
@@ -667,14 +647,8 @@ def _apply_profile(source: str, raw: dict[str, Any], profile: str, chosen: Profi
     for key in ("training", "evaluation"):
         if key in override:
             base = raw.get(key, {})
-            base = dict(base) if isinstance(base, dict) else {}  # a wrong type is reported without profile
-            if key == "training" and {"checkpoints", "checkpoint_every"} & set(override[key]):
-                base.pop("checkpoints", None)  # a profile's schedule replaces the suite's, whichever kind
-                base.pop("checkpoint_every", None)
-            merged[key] = _deep_merge(base, override[key])
-            if key == "evaluation" and isinstance(override[key], dict) and "variability" in override[key]:
-                # one variability replaces the other whole: its keys depend on its kind
-                merged[key]["variability"] = copy.deepcopy(override[key]["variability"])
+            base = base if isinstance(base, dict) else {}  # a wrong type is reported without profile
+            merged[key] = overlay(base, override[key], key)
     if "seeds" in override:
         merged["seeds"] = override["seeds"]
     merged["check"] = _profile_check(raw.get("check", {}), override.get("check", {}))
@@ -686,14 +660,14 @@ def _apply_profile(source: str, raw: dict[str, Any], profile: str, chosen: Profi
                 f"{source}: profiles.{profile}.algorithms.{algo}: overrides an algorithm the suite does "
                 f"not list; add [algorithms.{algo}] first"
             )
-        merged["algorithms"] = _deep_merge(merged["algorithms"], {algo: table})
+        merged["algorithms"] = overlay(merged["algorithms"], {algo: table}, "algorithms")
     merged["profile"] = profile
     return merged
 
 
 def _profile_check(base: Any, override: dict[str, Any]) -> Any:
     """A profile's ``check`` tolerances over the suite's ``[check]``, key by key."""
-    return {**base, **override} if isinstance(base, dict) and override else base
+    return overlay(base, override, "check") if isinstance(base, dict) and override else base
 
 
 def _agents_with_profile_evaluation(
@@ -761,9 +735,9 @@ def _agents_with_profile_training(source: str, raw: dict[str, Any], profile: str
         if own is not None and not isinstance(own, dict):
             result.append(entry)  # the model reports the type error
             continue
-        table = _merge_training(dict(own or {}), profile_training) if own is not None else {}
+        table = overlay(own, profile_training, "training") if own is not None else {}
         for layer in layers:
-            table = _merge_training(table, layer)
+            table = overlay(table, layer, "training")
         result.append({**entry, "training": table})
     return result
 

@@ -22,7 +22,8 @@ import pytest
 from conftest import REPO, run_cli
 
 from synbench.errors import SynbenchError
-from synbench.suite import _deep_merge, parse_suite
+from synbench.overlay import overlay
+from synbench.suite import parse_suite
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -82,7 +83,7 @@ BLOCKS = [block for path in DOCS for block in toml_blocks(path) if not block.exa
 
 def as_suite(raw: dict[str, Any]) -> dict[str, Any]:
     """A fragment merged over :data:`MINIMAL_SUITE`; a whole suite unchanged."""
-    return raw if "suite" in raw else _deep_merge(MINIMAL_SUITE, raw)
+    return raw if "suite" in raw else overlay(MINIMAL_SUITE, raw)
 
 
 def check_names(raw: dict[str, Any], where: str) -> None:

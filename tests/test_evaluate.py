@@ -22,7 +22,8 @@ import yaml
 from conftest import run_cli
 
 from synbench.errors import SynbenchError
-from synbench.evaluation import EvaluateOptions, _merged, parse_settings, plan_evaluation
+from synbench.overlay import overlay
+from synbench.planning import EvaluateOptions, parse_settings, plan_evaluation
 from synbench.plugins import load_plugins
 from synbench.rollout import RolloutBatch
 from synbench.runner import execute
@@ -507,7 +508,7 @@ def test_settings_are_toml_values_under_three_prefixes():
     # a variability replaces the stored one whole: motor noise's std does not carry over to kind none
     stored = {"rollouts": 10, "variability": {"kind": "motor_noise", "std": 0.02}, "window": {"start": 1}}
     given = parse_settings(['evaluation.variability={kind="none"}', "evaluation.window={ length = 9 }"])
-    assert _merged(stored, given["evaluation"]) == {
+    assert overlay(stored, given["evaluation"], "evaluation") == {
         "rollouts": 10,
         "variability": {"kind": "none"},
         "window": {"start": 1, "length": 9},

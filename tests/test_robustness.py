@@ -126,7 +126,7 @@ def test_every_grid_protocol_is_a_valid_evaluate_override():
 
 def test_an_evaluated_cell_keeps_its_sweep_while_it_has_that_value():
     """synbench evaluate of a store keeps a cell's sweep, so the evaluated store has trends to compare."""
-    from synbench.evaluation import _kept_sweep
+    from synbench.planning.evaluate import _kept_sweep
 
     assert _kept_sweep(("torque_scale", 0.5), {"dof": 7, "torque_scale": 0.5}) == ("torque_scale", 0.5)
     assert _kept_sweep(("torque_scale", 0.5), {"dof": 7, "torque_scale": 1.0}) is None  # --set agent.*

@@ -157,15 +157,14 @@ def test_execute_grants_each_algorithm_its_threads_and_the_plan_line_says_so(on_
 
 
 def test_the_plan_line_names_each_algorithms_threads_where_they_differ():
-    from synbench.cli.run import _workers_text
+    from synbench.planning import Resources
 
-    same = _workers_text("auto", 2, {"sac": 1, "sbx-sac": 1}, 2, 4, False)
+    same = Resources("auto", 2, {"sac": 1, "sbx-sac": 1}, cores=2, cells=4).text()
     assert same == "workers: auto → 2 (2 cores, 4 cells to run), 1 thread each"
-    assert (
-        _workers_text("1", 1, {"sac": 1, "sbx-sac": 2}, 2, 2, False)
-        == "workers: 1, threads: sac 1, sbx-sac 2"
-    )
-    assert _workers_text("1", 1, {"sac": 3}, 2, 1, True) == "workers: 1, 3 threads each (--threads)"
+    differ = Resources("1", 1, {"sac": 1, "sbx-sac": 2}, cores=2, cells=2).text()
+    assert differ == "workers: 1, threads: sac 1, sbx-sac 2"
+    given = Resources("1", 1, {"sac": 3}, cores=2, cells=1, threads_given=True).text()
+    assert given == "workers: 1, 3 threads each (--threads)"
 
 
 def test_execute_accepts_auto_and_refuses_bad_options(fake_plugins, tmp_path):

@@ -12,11 +12,10 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 
 from synbench.cell_runner import CellOutcome
 from synbench.cli.run import _workers_option
-from synbench.executors import AUTO, available_cores, worker_plan
+from synbench.executors import AUTO
 from synbench.runner import Progress as RunProgress
 
 
@@ -65,8 +64,8 @@ def evaluate(
     --set evaluation.KEY=VALUE) makes new cells.
     """
     from synbench.cli.plugins import warn_broken_plugins
-    from synbench.cli.run import run_with_progress
-    from synbench.evaluation import EvaluateOptions, plan_evaluation
+    from synbench.cli.run import print_plan, run_with_progress
+    from synbench.planning import EvaluateOptions, decide_resources, plan_evaluation
     from synbench.plugins import load_plugins
     from synbench.runner import execute
 
@@ -88,24 +87,14 @@ def evaluate(
         force=force,
     )
     plan = plan_evaluation(inputs, options, plugins)
+    resources = decide_resources(plan.to_run, plugins, workers, threads)
     console = Console(stderr=True, quiet=quiet)
-    checkpoints = sum(len(c.schedule.checkpoints) for c in plan.cells)
-    chosen = worker_plan(workers, len(plan.to_run), available_cores(), threads)
-    console.print(
-        f"[bold]evaluate[/] {escape(plan.suite.suite.name)}: {len(plan.cells)} runs, {checkpoints} "
-        f"checkpoints (evaluated, not trained), {len(plan.skipped)} already done, {len(plan.to_run)} to "
-        f"run → {escape(str(plan.out))}",
-        highlight=False,
-        soft_wrap=True,
-    )
-    for note in plan.notes:
-        console.print(f"  note: {escape(note)}", highlight=False, soft_wrap=True)
+    print_plan(console, plan, resources)
 
     def go(on_progress: Callable[[RunProgress], None]) -> list[CellOutcome]:
         return execute(
             plan,
-            workers=chosen.workers,
-            threads=chosen.threads,
+            resources=resources,
             executor=executor,
             plugins=plugins,
             on_progress=on_progress,

@@ -20,7 +20,7 @@ from rich.table import Table
 
 from synbench.cli.blocks import plain
 from synbench.cli.run import _workers_option
-from synbench.executors import AUTO, available_cores, worker_plan
+from synbench.executors import AUTO
 
 ROBUSTNESS_SCHEMA = "synbench.robustness"
 ROBUSTNESS_SCHEMA_VERSION = 1
@@ -124,26 +124,20 @@ def _evaluate(
     store: Path, out: Path, sets: tuple[str, ...], workers: str, executor: str, console: Console
 ) -> Path:
     """``synbench evaluate STORE --set … --out OUT``, in this process; returns OUT."""
-    from synbench.cli.run import ProgressLines, _print_line
+    from synbench.cli.run import ProgressLines, _print_line, print_plan
     from synbench.errors import SynbenchError
-    from synbench.evaluation import EvaluateOptions, plan_evaluation
+    from synbench.planning import EvaluateOptions, decide_resources, plan_evaluation
     from synbench.plugins import load_plugins
     from synbench.runner import execute
 
     plugins = load_plugins()
     plan = plan_evaluation([store], EvaluateOptions(sets=sets, name=out.name, out=out), plugins)
-    console.print(
-        f"[bold]{escape(out.name)}[/]: {len(plan.cells)} runs, {len(plan.skipped)} already done, "
-        f"{len(plan.to_run)} to evaluate → {escape(str(out))}",
-        highlight=False,
-        soft_wrap=True,
-    )
+    resources = decide_resources(plan.to_run, plugins, workers)
+    print_plan(console, plan, resources)
     if plan.to_run:
-        chosen = worker_plan(workers, len(plan.to_run), available_cores(), None)
         outcomes = execute(
             plan,
-            workers=chosen.workers,
-            threads=chosen.threads,
+            resources=resources,
             executor=executor,
             plugins=plugins,
             on_progress=None if console.quiet else ProgressLines(_print_line),

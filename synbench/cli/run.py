@@ -9,14 +9,14 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.text import Text
 
 from synbench.cell_runner import CellOutcome
 from synbench.errors import SynbenchError
-from synbench.executors import AUTO, WorkerPlan, available_cores, oversubscribed, worker_plan
-from synbench.runner import KEEP_MODELS, RunPlan, algorithm_threads, execute, plan_run
+from synbench.executors import AUTO
+from synbench.planning import Plan, Resources, decide_resources, plan_run
+from synbench.runner import KEEP_MODELS, execute
 from synbench.runner import Progress as RunProgress
 
 LOG_INTERVAL_SECONDS = 30.0
@@ -130,24 +130,6 @@ def _keep_models_option(value: str | None) -> str | None:
     return value
 
 
-def _workers_text(
-    requested: str, workers: int, threads: dict[str, int], cores: int, cells: int, given: bool
-) -> str:
-    """The plan line's part on workers and threads.
-
-    ``workers: auto → 2 (2 cores, 4 cells to run), 1 thread each`` when every algorithm's cells get the
-    same threads, else ``workers: 1, threads: sac 1, sbx-sac 2``.
-    """
-    chosen = f"auto → {workers} ({cores} cores, {cells} cells to run)" if requested == AUTO else str(workers)
-    counts = set(threads.values())
-    if len(counts) == 1:
-        (count,) = counts
-        each = f"{count} thread{'s' if count != 1 else ''} each" + (" (--threads)" if given else "")
-    else:
-        each = "threads: " + ", ".join(f"{escape(name)} {count}" for name, count in threads.items())
-    return f"workers: {chosen}, {each}"
-
-
 def run(
     suite: Path = typer.Argument(..., help="Suite file (TOML), e.g. suites/locomotion.toml."),
     algo: list[str] = typer.Option(None, "--algo", help="Run only this algorithm (repeatable)."),
@@ -209,41 +191,14 @@ def run(
         plugins=plugins,
         only=only or None,
     )
+    resources = decide_resources(plan.to_run, plugins, workers, threads)
     console = Console(stderr=True, quiet=quiet)
-    selected = (
-        "" if plan.suite_cells is None else f" (--only selected {len(plan.cells)} of {plan.suite_cells})"
-    )
-    cores = available_cores()
-    chosen = worker_plan(workers, len(plan.to_run), cores, threads)
-    per_algorithm = algorithm_threads(plan.to_run, chosen.workers, plugins, threads, cores)
-    given = threads is not None
-    workers_text = (
-        "; " + _workers_text(workers, chosen.workers, per_algorithm, cores, len(plan.to_run), given)
-        if plan.to_run
-        else ""
-    )
-    console.print(
-        f"[bold]{escape(plan.suite.suite.name)}[/] ({plan.suite.profile or 'no profile'}): "
-        f"{len(plan.cells)} cells{escape(selected)}, {len(plan.skipped)} already done, "
-        f"{len(plan.to_run)} to run → {escape(str(plan.out))}{workers_text}",
-        highlight=False,
-        soft_wrap=True,
-    )
-    most = max(per_algorithm.values(), default=chosen.threads)
-    if plan.to_run and oversubscribed(WorkerPlan(chosen.workers, most), cores, len(plan.to_run)):
-        busy = min(chosen.workers, len(plan.to_run))
-        plural = "s" if busy != 1 else ""
-        typer.echo(
-            f"warning: {busy} worker{plural} × {most} threads = {busy * most} threads "
-            f"on {cores} cores: processes will compete for cores (see docs/scaling.md)",
-            err=True,
-        )
+    print_plan(console, plan, resources)
 
     def go(on_progress: Callable[[RunProgress], None]) -> list[CellOutcome]:
         return execute(
             plan,
-            workers=chosen.workers,
-            threads=threads,
+            resources=resources,
             executor=executor,
             plugins=plugins,
             on_progress=on_progress,
@@ -253,8 +208,18 @@ def run(
     run_with_progress(plan, go, console, quiet, report_format, what="training")
 
 
+def print_plan(console: Console, plan: Plan, resources: Resources) -> None:
+    """The plan's line (names as plain text, never markup), its notes and any oversubscription warning."""
+    console.print(Text(plan.line(resources.text())), soft_wrap=True)
+    for note in plan.notes:
+        console.print(Text(f"  note: {note}"), soft_wrap=True)
+    warning = resources.oversubscription()
+    if warning:
+        typer.echo(warning, err=True)
+
+
 def run_with_progress(
-    plan: RunPlan,
+    plan: Plan,
     go: Callable[[Callable[[RunProgress], None]], list[CellOutcome]],
     console: Console,
     quiet: bool,
