@@ -11,8 +11,8 @@ the duration of the run:
 - training: the wall time between the end of the first checkpoint and the start of the second
   (env steps/s after learning_starts);
 - rollouts: ``RolloutCollector.collect``;
-- metrics: ``checkpoint_analysis`` (the synergy analysis) plus every metric's ``compute``, and the
-  run-level values once per cell;
+- metrics: the checkpoint's synergy analysis (``CheckpointContext.analysis``) plus every metric's
+  ``measure``, and the run-level values once per cell;
 - storage: the rest of each checkpoint (its rollout ``.npz`` and model file, made and sent to the driver)
   plus the driver's ``StoreWriter.add_checkpoint`` (files and rows), and ``StoreWriter.finish_cell`` once
   per cell. The driver writes on another thread while the cell goes on; counted in full all the same.
@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import synbench.cell_runner
+import synbench.checkpoint_context
 from synbench.cell_runner import CellRunner
 from synbench.cells import Cell, Schedule, expand_cells
 from synbench.collector import RolloutCollector
@@ -119,7 +120,8 @@ class Phases:
             (CellRunner, "__init__", self._init),
             (CellRunner, "on_checkpoint", self._on_checkpoint),
             (RolloutCollector, "collect", _adding(self.current, "rollouts")),
-            (synbench.cell_runner, "checkpoint_analysis", _adding(self.current, "metrics")),
+            (synbench.checkpoint_context, "analyse_synergy", _adding(self.current, "metrics")),
+            (synbench.cell_runner, "measure", _adding(self.current, "metrics")),
             (synbench.cell_runner, "run_level_values", _adding(self.once, "metrics")),
             (StoreWriter, "add_checkpoint", _adding(self.written, "storage")),
             (StoreWriter, "finish_cell", _adding(self.once, "storage")),

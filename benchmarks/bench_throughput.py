@@ -68,7 +68,8 @@ class Evaluation:
         from synbench.collector import RolloutCollector
         from synbench.plugins import load_plugins
         from synbench.suite import Evaluation as EvaluationSpec
-        from synbench.synergy_analysis import checkpoint_analysis
+        from synbench.checkpoint_context import CheckpointContext
+        from synbench.checkpoint_context import measure as measure_metric
 
         plugins = load_plugins()
         agent = plugins.agents.get(self.agent_name)
@@ -83,9 +84,9 @@ class Evaluation:
             started = time.perf_counter()
             batch = collector.collect(policy)
             rollouts_s = time.perf_counter() - started
-            checkpoint_analysis(batch, info, settings)
+            context = CheckpointContext(batch, info, settings, step)
             for metric in plugins.metrics.in_registration_order():
-                metric.compute(batch, info, settings)
+                measure_metric(metric, context)
             batch.save(Path(tmp) / "r.npz")
             total = time.perf_counter() - started
         collector.close()

@@ -29,9 +29,10 @@ from synbench.cells import evaluation_settings
 from synbench.collector import RolloutCollector
 from synbench.metrics import synergy
 from synbench.plugins import create_plugin_manager
-from synbench.standard_metrics import performance_per_rollout, ucm_of_checkpoint
+from synbench.checkpoint_context import CheckpointContext
+from synbench.standard_metrics import performance_per_rollout, ucm_analysis_of_checkpoint
 from synbench.suite import Evaluation
-from synbench.synergy_analysis import analyse_synergy, is_degenerate
+from synbench.synergy_analysis import is_degenerate
 
 SETTINGS: list[dict[str, Any]] = [
     {"kind": "none"},
@@ -78,7 +79,8 @@ def measure_one(plugins: Any, policy: dict[str, Any], step: int, setting: dict[s
     finally:
         collector.close()
         env.close()
-    analysis = analyse_synergy(batch, info, settings)
+    context = CheckpointContext(batch, info, settings, step)
+    analysis = context.analysis
     start, length = analysis.window
     try:
         commanded = synergy.spatiotemporal_synergy(
@@ -90,7 +92,7 @@ def measure_one(plugins: Any, policy: dict[str, Any], step: int, setting: dict[s
     if batch.task_error is not None:
         error = np.linalg.norm(batch.task_error[:, start : start + length], axis=-1)
         window_error = float(np.sqrt((error**2).mean(axis=1)).mean())
-    ucm = ucm_of_checkpoint(batch, info, settings)
+    ucm = ucm_analysis_of_checkpoint(context)
     return {
         "policy": policy,
         "step": step,

@@ -43,6 +43,7 @@ from synbench.capabilities import (
     capabilities_of,
     require,
 )
+from synbench.checkpoint_context import CheckpointContext
 from synbench.errors import (
     DependencyNotInstalled,
     InvalidParameterError,
@@ -84,6 +85,7 @@ __all__ = [
     "AlgorithmBase",
     "Capability",
     "CheckpointCallback",
+    "CheckpointContext",
     "DependencyNotInstalled",
     "EvaluationSettings",
     "Executor",

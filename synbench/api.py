@@ -28,7 +28,6 @@ defaults filled in. An agent refuses a *combination* of individually valid value
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,12 +36,14 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol, TextIO, runtime_checka
 import numpy as np
 
 from synbench import signals as _signals
-from synbench.errors import InvalidParameterError
+from synbench.parameters import ParameterSpec as ParameterSpec  # re-exported: part of the contract
+from synbench.parameters import resolve_parameters as resolve_parameters
 from synbench.variability import NO_VARIABILITY, Variability
 
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
 
+    from synbench.checkpoint_context import CheckpointContext
     from synbench.rollout import RolloutBatch
 
 SIGNALS_KEY = "synbench"
@@ -54,149 +55,6 @@ OPTIONAL_SIGNALS = _signals.OPTIONAL
 """Signals an env reports where they apply, or the collector records from a capability."""
 
 Direction = Literal["higher", "lower", "neither"]
-
-
-# --------------------------------------------------------------------------------------------------
-# Parameters
-# --------------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One parameter of an agent or algorithm, with what values are valid.
-
-    Attributes:
-        name: the key used in suite files and ``gymnasium.make(id, **params)``.
-        default: value used when the suite does not set it.
-        description: one line for ``synbench agents`` and the docs.
-        choices: the only valid values, if the parameter is categorical (or a fixed set of numbers).
-        minimum: smallest valid value (inclusive), for numbers.
-        maximum: largest valid value (inclusive), for numbers.
-        exclusive_minimum: if true, ``minimum`` itself is not valid (e.g. a scale that must be > 0).
-        kind: what type the value must be, in words for messages (e.g. ``"an integer"``); ``None`` (the
-            default) means no type check. Given together with ``convert``; :func:`synbench.parameter` and
-            :func:`synbench.hyperparameter` fill both from a kind name such as ``"int"``.
-        convert: the type check: returns the value to use (possibly normalised, e.g. ``1e6`` →
-            ``1000000``) or raises ``TypeError``; it runs before the range and choices checks.
-    """
-
-    name: str
-    default: Any
-    description: str
-    choices: tuple[Any, ...] | None = None
-    minimum: float | None = None
-    maximum: float | None = None
-    exclusive_minimum: bool = False
-    kind: str | None = None
-    convert: Callable[[Any], Any] | None = field(default=None, repr=False)
-
-    def __post_init__(self) -> None:
-        if (self.kind is None) != (self.convert is None):
-            raise ValueError(
-                f"ParameterSpec '{self.name}': give kind (words such as 'an integer') and convert (the type "
-                "check) together, or neither for no type check"
-            )
-
-    @property
-    def spec(self) -> ParameterSpec:
-        """Deprecated: this spec itself (``hyperparameter(...)`` used to return an object holding it)."""
-        import warnings
-
-        warnings.warn(
-            "synbench.hyperparameters.hyperparameter(...) now returns the ParameterSpec itself; use it "
-            "directly instead of its .spec",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return self
-
-    def valid_values(self) -> str:
-        """Describe the valid values in words, for error messages and listings."""
-        if self.choices is not None:
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        low = "" if self.minimum is None else f"{'>' if self.exclusive_minimum else '>='} {self.minimum}"
-        high = "" if self.maximum is None else f"<= {self.maximum}"
-        return " and ".join(p for p in (low, high) if p) or "any value"
-
-    def check(self, value: Any, owner: str, noun: str = "parameter") -> Any:
-        """Return the value to use if ``value`` is valid, else raise :class:`InvalidParameterError`.
-
-        Args:
-            value: the given value.
-            owner: who is configured, for messages, e.g. ``"agent 'halfcheetah'"``.
-            noun: what this is called in messages: ``"parameter"`` (agents) or ``"hyperparameter"``.
-
-        Returns:
-            ``value``, or what ``convert`` made of it (e.g. ``4`` for ``4.0`` of an ``int`` kind).
-
-        Raises:
-            InvalidParameterError: naming the parameter, what is valid and what was given.
-        """
-        if self.convert is not None:
-            try:
-                value = self.convert(value)
-            except TypeError:
-                words, got = self.valid_values(), type(value).__name__
-                valid = (
-                    f"{self.kind} (got {got})"
-                    if words == "any value"
-                    else f"{words} (it must be {self.kind}; got {got})"
-                )
-                raise InvalidParameterError(
-                    f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {valid}."
-                ) from None
-        bad = InvalidParameterError(
-            f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {self.valid_values()}."
-        )
-        if self.choices is not None:
-            if value not in self.choices or isinstance(value, bool) != isinstance(self.choices[0], bool):
-                raise bad
-            return value
-        if self.minimum is not None or self.maximum is not None:
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise bad
-            if self.minimum is not None and (
-                value < self.minimum or (self.exclusive_minimum and value == self.minimum)
-            ):
-                raise bad
-            if self.maximum is not None and value > self.maximum:
-                raise bad
-        return value
-
-
-def resolve_parameters(
-    specs: Iterable[ParameterSpec], given: Mapping[str, Any], owner: str, noun: str = "parameter"
-) -> dict[str, Any]:
-    """Merge ``given`` over the defaults of ``specs`` and validate every value.
-
-    Args:
-        specs: the parameters the owner accepts.
-        given: values from a suite file or ``gymnasium.make`` keyword arguments.
-        owner: who is being configured (e.g. ``"agent 'halfcheetah'"``), used in error messages.
-        noun: what a parameter is called in messages (algorithms pass ``"hyperparameter"``).
-
-    Returns:
-        A new dict with one entry per spec (values as the specs' type checks returned them; defaults
-        copied, so callers may mutate them).
-
-    Raises:
-        InvalidParameterError: for an unknown key (with a "did you mean" hint), a value of the wrong type
-            or an invalid value, naming what is valid.
-    """
-    import copy
-
-    by_name = {spec.name: spec for spec in specs}
-    unknown = sorted(set(given) - set(by_name))
-    if unknown:
-        from synbench.errors import did_you_mean
-
-        hint = did_you_mean(unknown[0], by_name)
-        raise InvalidParameterError(
-            f"{owner}: unknown {noun} '{unknown[0]}'.{hint} Valid {noun}s: "
-            f"{', '.join(sorted(by_name)) or '(none)'}."
-        )
-    return {
-        name: spec.check(given[name] if name in given else copy.deepcopy(spec.default), owner, noun)
-        for name, spec in by_name.items()
-    }
 
 
 # --------------------------------------------------------------------------------------------------
@@ -591,6 +449,30 @@ class Metric(Protocol):
             (``"distance"``, ``"tracking_rms"``, ``"height_rms"``).
         check_tolerance: the default tolerance rule of ``synbench check`` (docs/ci.md) for all its
             run-level values, e.g. ``"abs:0.5"``, or a mapping run-level name → rule.
+    """
+
+    name: str
+    direction: Direction
+    unit: str
+    description: str
+
+    def measure(self, context: CheckpointContext) -> float | None:
+        """The value at one checkpoint, or ``None`` where the metric does not apply to this agent.
+
+        ``context`` (:class:`synbench.CheckpointContext`) holds the checkpoint's rollouts
+        (``context.batch``), agent (``context.agent``), settings (``context.settings``) and step, and what
+        its metrics share: the synergy analysis (``context.analysis``, ``context.window``) and any result
+        shared by key (``context.shared(key, compute)``), each computed once per checkpoint.
+        """
+        ...
+
+
+@runtime_checkable
+class LegacyMetric(Protocol):
+    """A metric of the older contract: ``compute(batch, agent, settings)`` instead of ``measure(context)``.
+
+    Deprecated: still registered and computed (through :func:`synbench.checkpoint_context.measure`), with a
+    ``DeprecationWarning`` at registration; stops working in synbench 0.3.
     """
 
     name: str

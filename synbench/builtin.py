@@ -2,31 +2,68 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from synbench.errors import PluginError
 from synbench.executors import LocalExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.ray_executor import RayExecutor
 from synbench.standard_metrics import STANDARD_METRICS
-from synbench.synergy_analysis import (
-    FLAGGED,
-    ROLLOUT_SPREAD,
-    SPATIAL_SURFACE_AREA,
-    SURFACE_AREA,
-    WINDOW_LENGTH,
-)
+from synbench.synergy_analysis import SYNERGY_METRICS
 
-_BY_NAME = {metric.name: metric for metric in STANDARD_METRICS}
-METRIC_ORDER = (
-    *(_BY_NAME[name] for name in ("performance", "performance_energy", "ee_index")),
-    *(_BY_NAME[name] for name in ("energy", "energy_ref", "energy_index")),
-    SURFACE_AREA,
-    SPATIAL_SURFACE_AREA,
-    *(_BY_NAME[name] for name in ("ucm", "ucm_z", "ucm_z0", "ucm_excess")),
-    *(_BY_NAME[name] for name in ("window_error", "joint_correlation", "gait_phase", "return")),
-    FLAGGED,
-    WINDOW_LENGTH,
-    ROLLOUT_SPREAD,
+COLUMN_ORDER = (
+    "performance",
+    "performance_energy",
+    "ee_index",
+    "energy",
+    "energy_ref",
+    "energy_index",
+    "sa",
+    "spatial_sa",
+    "ucm",
+    "ucm_z",
+    "ucm_z0",
+    "ucm_excess",
+    "window_error",
+    "joint_correlation",
+    "gait_phase",
+    "return",
+    "flagged",
+    "window_length",
+    "rollout_spread",
 )
-"""Registration order = the order of leaderboard columns (a plugin's metrics follow these)."""
+"""The core's metrics by name in registration order = the order of leaderboard columns (a plugin's
+metrics follow these)."""
+
+
+def in_column_order(metrics: Iterable[Any], names: Sequence[str]) -> tuple[Any, ...]:
+    """``metrics`` in the order of ``names``, which must name each of them exactly once.
+
+    Raises:
+        PluginError: a metric that ``names`` leaves out (it would not be registered), or a name that is no
+            metric's: the order list and the metrics disagree, so neither silently wins.
+    """
+    by_name = {metric.name: metric for metric in metrics}
+    left_out = [name for name in by_name if name not in names]
+    unknown = [name for name in names if name not in by_name]
+    repeated = sorted({name for name in names if list(names).count(name) > 1})
+    if left_out or unknown or repeated:
+        problems = [
+            f"metrics missing from the order: {', '.join(left_out)}" if left_out else "",
+            f"names without a metric: {', '.join(unknown)}" if unknown else "",
+            f"names given twice: {', '.join(repeated)}" if repeated else "",
+        ]
+        raise PluginError(
+            "synbench.builtin.COLUMN_ORDER and the core's metrics disagree ("
+            + "; ".join(p for p in problems if p)
+            + "); list every metric exactly once"
+        )
+    return tuple(by_name[name] for name in names)
+
+
+METRIC_ORDER = in_column_order((*STANDARD_METRICS, *SYNERGY_METRICS), COLUMN_ORDER)
+"""The core's metric objects in :data:`COLUMN_ORDER`."""
 
 
 @hookimpl

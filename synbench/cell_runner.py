@@ -28,12 +28,12 @@ from pathlib import Path
 from synbench.api import Policy, TrainContext
 from synbench.cell import Cell
 from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
+from synbench.checkpoint_context import CheckpointContext, measure
 from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
 from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
 from synbench.store import CheckpointRecord, cell_file
-from synbench.synergy_analysis import checkpoint_analysis
 
 Emit = Callable[[CellMessage], None]
 """Where a cell's messages go (in a worker: the executor's channel back to the driver)."""
@@ -208,8 +208,9 @@ class CellRunner:
         started = time.perf_counter()
         self.steps_seen.append(int(step))
         batch = self.collector.collect(policy)
-        analysis = checkpoint_analysis(batch, self.info, self.settings)
-        values = {metric.name: metric.compute(batch, self.info, self.settings) for metric in self.metrics}
+        context = CheckpointContext(batch, self.info, self.settings, int(step))
+        analysis = context.analysis
+        values = {metric.name: measure(metric, context) for metric in self.metrics}
         cell_id = self.job.cell.id
         rollout_file = cell_file(cell_id, "rollouts", f"{int(step)}.npz")
         files = {rollout_file: batch.to_bytes()}

@@ -29,7 +29,8 @@ from typing import TYPE_CHECKING, Any
 import pluggy
 
 from synbench import hookspecs
-from synbench.api import Agent, Algorithm, Executor, Metric, Reporter
+from synbench.api import Agent, Algorithm, Executor, LegacyMetric, Metric, Reporter
+from synbench.checkpoint_context import warn_if_legacy
 from synbench.errors import PluginError
 from synbench.registry import Registry
 
@@ -230,7 +231,7 @@ def _build_registries(
         manager=pm,
         agents=Registry("agent", Agent),
         algorithms=Registry("algorithm", Algorithm),
-        metrics=Registry("metric", Metric),
+        metrics=Registry("metric", Metric, LegacyMetric),
         reporters=Registry("reporter", Reporter),
         executors=Registry("executor", Executor),
         statuses=statuses,
@@ -258,6 +259,8 @@ def _hook_arguments(impl: pluggy.HookImpl, register: Callable[[Any], None]) -> d
 
 def _register_one(registry: Registry[Any], plugin: str, status: PluginStatus, kind: str, obj: Any) -> None:
     registry.add(obj, plugin)
+    if kind == "metrics":
+        warn_if_legacy(obj, plugin)
     status.registered.setdefault(kind, []).append(obj.name)
 
 

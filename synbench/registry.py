@@ -20,11 +20,14 @@ class Registry(Generic[T]):
     Args:
         kind: what the objects are, in words (``"agent"``, ``"algorithm"``, ...), for messages.
         protocol: the runtime-checkable Protocol every object must satisfy.
+        older: deprecated runtime-checkable Protocols an object may satisfy instead.
     """
 
-    def __init__(self, kind: str, protocol: type) -> None:
+    def __init__(self, kind: str, protocol: type, *older: type) -> None:
         self.kind = kind
         self.protocol = protocol
+        self.older = older
+        """Deprecated forms of the protocol that are still registered (e.g. ``LegacyMetric``)."""
         self._entries: dict[str, Registration] = {}
 
     def add(self, obj: Any, plugin: str) -> None:
@@ -36,7 +39,7 @@ class Registry(Generic[T]):
         name = getattr(obj, "name", None)
         if not isinstance(name, str) or not name:
             raise PluginError(f"plugin '{plugin}' registered a {self.kind} without a string 'name'")
-        if not isinstance(obj, self.protocol):
+        if not isinstance(obj, (self.protocol, *self.older)):
             missing = [m for m in _protocol_members(self.protocol) if not hasattr(obj, m)]
             raise PluginError(
                 f"plugin '{plugin}' registered {self.kind} '{name}' that does not follow "

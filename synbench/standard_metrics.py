@@ -8,15 +8,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from synbench.api import AgentInfo, Direction, EvaluationSettings
+from synbench.api import AgentInfo, Direction
 from synbench.metric_table import RunLevel
 from synbench.metrics import energy, ucm
 from synbench.rollout import RolloutBatch
-from synbench.synergy_analysis import checkpoint_analysis
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.checkpoint_context import CheckpointContext
 
 PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
     "distance": "higher",
@@ -73,8 +75,9 @@ class Performance:
         ),
     )
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts of the per-rollout performance; ``None`` where it was not measured."""
+        batch, agent = context.batch, context.agent
         values = performance_per_rollout(batch, agent)
         return None if values is None else float(values.mean())
 
@@ -99,11 +102,12 @@ class WindowError:
         RunLevel("window_error", tasks=("tracking_rms", "height_rms"), column="extra"),
     )
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts of the RMS of ‖task_error‖ over the window; ``None`` for running tasks."""
+        batch, agent = context.batch, context.agent
         if agent.performance == "distance" or batch.task_error is None:
             return None
-        window = checkpoint_analysis(batch, agent, settings).window
+        window = context.window
         if window is None:  # the rollouts ended before the window: not applicable
             return None
         start, length = window
@@ -121,8 +125,9 @@ class Return:
     label: str = "return"
     run_level: tuple[RunLevel, ...] = _extra("return")
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts."""
+        batch = context.batch
         return float(batch.reward.sum(axis=1).mean())
 
 
@@ -137,8 +142,9 @@ class Energy:
     label: str = "energy"
     run_level: tuple[RunLevel, ...] = (RunLevel("energy"),)
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts; ``None`` for an agent that declares ``work`` unavailable."""
+        batch = context.batch
         if batch.work is None:
             return None
         return float(energy.work_from_steps(batch.work).mean())
@@ -178,8 +184,9 @@ class EnergyRef:
     label: str = "energy (ref.)"
     run_level: tuple[RunLevel, ...] = (RunLevel("energy_ref", tasks=("height_rms",)),)
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts; ``None`` for an agent that declares ``qpos`` unavailable."""
+        batch, agent = context.batch, context.agent
         values = energy_ref_per_rollout(batch, agent)
         return None if values is None else float(values.mean())
 
@@ -195,8 +202,9 @@ class EnergyIndex:
     label: str = "energy index"
     run_level: tuple[RunLevel, ...] = _extra("energy_index")
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts."""
+        batch = context.batch
         return float(energy.energy_index(batch.ctrl).mean())
 
 
@@ -211,12 +219,13 @@ class PerformanceEnergy:
     label: str = "perf./energy"
     run_level: tuple[RunLevel, ...] = (RunLevel("performance_energy", tasks=("distance",)),)
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts of distance / energy (``settings.energy_measure``).
 
         ``None`` for error-based tasks (their index is ``ee_index``), a zero energy, or where the distance
         or the energy was not measured (an unavailable signal).
         """
+        batch, agent, settings = context.batch, context.agent, context.settings
         if agent.performance != "distance":
             return None
         spent = energy_per_rollout(batch, agent, settings.energy_measure)
@@ -237,8 +246,9 @@ class EEIndex:
     label: str = "E-E index"
     run_level: tuple[RunLevel, ...] = (RunLevel("ee_index", tasks=("tracking_rms",)),)
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts; ``None`` for tasks without a tracking error."""
+        batch, agent = context.batch, context.agent
         if agent.performance != "tracking_rms" or batch.task_error is None or batch.work is None:
             return None
         work = energy.work_from_steps(batch.work)
@@ -267,8 +277,9 @@ class JointCorrelation:
     label: str = "joint r"
     run_level: tuple[RunLevel, ...] = _extra("joint_correlation")
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts; ``None`` without a declared pair, without ``qpos`` or for a constant angle."""
+        batch, agent = context.batch, context.agent
         pair = _pair_indices(agent, "joint_correlation")
         if pair is None or batch.qpos is None:
             return None
@@ -290,8 +301,9 @@ class GaitPhase:
     label: str = "gait phase"
     run_level: tuple[RunLevel, ...] = _extra("gait_phase")
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """Mean over rollouts; ``None`` without a declared pair or for a constant signal."""
+        batch, agent, settings = context.batch, context.agent, context.settings
         pair = _pair_indices(agent, "gait_phase")
         if pair is None:
             return None
@@ -303,37 +315,25 @@ class GaitPhase:
         return float(np.mean(r))
 
 
-_LAST_UCM: list[tuple[RolloutBatch, AgentInfo, EvaluationSettings, ucm.UCMResult | None]] = []
+UCM_ANALYSIS = "synbench.ucm"
+"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the checkpoint's UCM analysis."""
 
 
-def ucm_of_checkpoint(
-    batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings
-) -> ucm.UCMResult | None:
-    """:func:`ucm_analysis_of_checkpoint`, computed once per checkpoint however many UCM metrics ask for it.
-
-    Remembers only the latest checkpoint, as :func:`synbench.synergy_analysis.checkpoint_analysis` does.
-    """
-    if _LAST_UCM and _LAST_UCM[0][0] is batch and _LAST_UCM[0][1] == agent and _LAST_UCM[0][2] == settings:
-        return _LAST_UCM[0][3]
-    result = ucm_analysis_of_checkpoint(batch, agent, settings)
-    _LAST_UCM[:] = [(batch, agent, settings, result)]
-    return result
-
-
-def ucm_analysis_of_checkpoint(
-    batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings
-) -> ucm.UCMResult | None:
+def ucm_analysis_of_checkpoint(context: CheckpointContext) -> ucm.UCMResult | None:
     """The UCM analysis of a checkpoint's synergy window, with its shuffled-trials surrogate, or ``None``.
 
-    Trial r's joint angles at window step t are ``qpos[r, t + 1]`` (the state after step t) and its task
-    Jacobian ``task_jacobian[r, t]``, recorded at that state; steps are not peak-aligned, since the arms'
-    targets follow one clock in every rollout. Not applicable (``None``): no task Jacobian (an agent
-    without :class:`~synbench.capabilities.TaskJacobian`), no window (rollouts too short), rollouts
-    flagged degenerate (identical: their variance is rounding noise), no null space (rank J = J).
+    Shared by the four UCM metrics through ``context.shared(UCM_ANALYSIS, …)``: one analysis (and its
+    200 shuffles) per checkpoint. Trial r's joint angles at window step t are ``qpos[r, t + 1]`` (the state
+    after step t) and its task Jacobian ``task_jacobian[r, t]``, recorded at that state; steps are not
+    peak-aligned, since the arms' targets follow one clock in every rollout. Not applicable (``None``): no
+    task Jacobian (an agent without :class:`~synbench.capabilities.TaskJacobian`), no window (rollouts too
+    short), rollouts flagged degenerate (identical: their variance is rounding noise), no null space
+    (rank J = J).
     """
+    batch = context.batch
     if batch.task_jacobian is None:
         return None
-    analysis = checkpoint_analysis(batch, agent, settings)
+    analysis = context.analysis
     if analysis.window is None or "degenerate" in (analysis.flag_reason or ""):
         return None
     start, length = analysis.window
@@ -352,9 +352,9 @@ class _UCMValue:
 
     result_value: ClassVar[str]
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """The field of the checkpoint's UCM analysis, or ``None`` where it is not applicable."""
-        result = ucm_of_checkpoint(batch, agent, settings)
+        result = context.shared(UCM_ANALYSIS, ucm_analysis_of_checkpoint)
         value = None if result is None else float(getattr(result, self.result_value))
         return value if value is not None and np.isfinite(value) else None
 

@@ -1,14 +1,16 @@
 """The synergy analysis of one checkpoint (window, areas, curves, near-static flag) and its metrics.
 
-The analysis runs once per checkpoint; the metrics ``sa``, ``spatial_sa``, ``window_length`` and
+The analysis runs once per checkpoint (:attr:`synbench.checkpoint_context.CheckpointContext.analysis`); the
+metrics ``sa``, ``spatial_sa``, ``window_length`` and
 ``flagged`` are registered :class:`synbench.api.Metric` objects like any other, reading that one analysis.
-``sa`` declares the run-level values FSA, DSA and SEA (DESIGN §3: SA(last), SA(last) − SA(first),
+``sa`` declares the run-level values FSA, DSA and SEA (docs/metrics.md §2: SA(last), SA(last) − SA(first),
 max SA − min SA over the run's checkpoints in training order).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +18,9 @@ from synbench.api import AgentInfo, Direction, EvaluationSettings, WindowSpec
 from synbench.metric_table import RunLevel
 from synbench.metrics import synergy
 from synbench.rollout import RolloutBatch
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.checkpoint_context import CheckpointContext
 
 
 @dataclass
@@ -156,24 +161,6 @@ def window_not_reached(n_steps: int, window: WindowSpec) -> str | None:
     return None
 
 
-_LAST: list[tuple[RolloutBatch, AgentInfo, EvaluationSettings, CheckpointAnalysis]] = []
-
-
-def checkpoint_analysis(
-    batch: RolloutBatch, info: AgentInfo, settings: EvaluationSettings
-) -> CheckpointAnalysis:
-    """:func:`analyse_synergy`, computed once per checkpoint however many synergy metrics ask for it.
-
-    Remembers only the latest checkpoint (by identity of the batch, equality of agent and settings), so
-    the cell runner and the four synergy metrics share one analysis without any bookkeeping.
-    """
-    if _LAST and _LAST[0][0] is batch and _LAST[0][1] == info and _LAST[0][2] == settings:
-        return _LAST[0][3]
-    analysis = analyse_synergy(batch, info, settings)
-    _LAST[:] = [(batch, info, settings, analysis)]
-    return analysis
-
-
 @dataclass(frozen=True)
 class _AnalysisMetric:
     """A metric whose value is one entry of the checkpoint's synergy analysis."""
@@ -185,9 +172,9 @@ class _AnalysisMetric:
     label: str
     run_level: tuple[RunLevel, ...]
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """The analysis's value of this metric (``None`` where undefined)."""
-        return checkpoint_analysis(batch, agent, settings).metrics[self.name]
+        return context.analysis.metrics[self.name]
 
 
 SURFACE_AREA = _AnalysisMetric(

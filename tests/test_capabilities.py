@@ -30,6 +30,7 @@ from synbench import (
 )
 from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS
 from synbench.cells import _located, id_hyperparameters
+from synbench.checkpoint_context import CheckpointContext
 from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
 from synbench.rollout import NOT_SIGNALS
@@ -299,16 +300,18 @@ def test_undeclared_missing_signals_fail_and_declared_ones_are_none_and_not_appl
     assert batch.work is None and batch.actuator_force is None and batch.actuator_velocity is None
     assert batch.qpos is None and batch.forward_velocity is None and batch.ctrl.shape == (2, 5, 3)
     info = dataclasses.replace(ArmAgent().info({}), unavailable_signals=MAY_BE_UNAVAILABLE)
-    assert Energy().compute(batch, info, None) is None  # not applicable, never 0
-    assert EEIndex().compute(batch, info, None) is None
-    assert EnergyRef().compute(batch, info, None) is None  # needs qpos
-    assert JointCorrelation().compute(batch, info, None) is None
-    assert EnergyIndex().compute(batch, info, None) > 0  # needs only ctrl
+    assert Energy().measure(CheckpointContext(batch, info, None)) is None  # not applicable, never 0
+    assert EEIndex().measure(CheckpointContext(batch, info, None)) is None
+    assert EnergyRef().measure(CheckpointContext(batch, info, None)) is None  # needs qpos
+    assert JointCorrelation().measure(CheckpointContext(batch, info, None)) is None
+    assert EnergyIndex().measure(CheckpointContext(batch, info, None)) > 0  # needs only ctrl
     running = dataclasses.replace(info, performance="distance")
-    assert Performance().compute(batch, running, None) is None  # a distance without a velocity: n/a
+    assert (
+        Performance().measure(CheckpointContext(batch, running, None)) is None
+    )  # a distance without a velocity: n/a
     for measure in ("energy", "energy_ref", "energy_index"):  # no distance: n/a whatever the denominator
         settings = types.SimpleNamespace(energy_measure=measure)
-        assert PerformanceEnergy().compute(batch, running, settings) is None
+        assert PerformanceEnergy().measure(CheckpointContext(batch, running, settings)) is None
     with pytest.raises(ValueError, match="signal 'actuator_force' was not recorded"):
         batch.signal("actuator_force")
 
@@ -336,7 +339,7 @@ def test_a_checkpoint_whose_rollouts_end_before_the_window_is_flagged_not_comput
         "rollouts too short: the shortest ended after 6 steps, before the fixed synergy window [2, 7) ends"
     )
     assert all(analysis.metrics[k] is None for k in ("sa", "spatial_sa", "rollout_spread", "window_length"))
-    assert WindowError().compute(batch, info, short) is None
+    assert WindowError().measure(CheckpointContext(batch, info, short)) is None
     assert window_not_reached(6, WindowSpec("distance", start=4, distance=1.0)) is None
     assert "before the distance window starting at step 5 has 2 steps" in window_not_reached(
         6, WindowSpec("distance", start=5, distance=1.0)

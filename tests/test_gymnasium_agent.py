@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from synbench import ActuatedJoints, InvalidParameterError, MujocoModel, capabilities_of
+from synbench.checkpoint_context import CheckpointContext
 from synbench.collector import RolloutCollector
 from synbench.plugins import load_plugins
 from synbench.standard_metrics import Energy, EnergyRef, Performance
@@ -116,7 +117,7 @@ def test_a_non_mujoco_env_declares_what_it_cannot_measure_and_its_metrics_are_no
     assert batch.qpos is None and batch.work is None and batch.forward_velocity is None
     np.testing.assert_array_equal(batch.ctrl, 2.0)  # the action clipped to Pendulum's Box [-2, 2]
     for metric in (Energy(), EnergyRef(), Performance()):
-        assert metric.compute(batch, info, None) is None
+        assert metric.measure(CheckpointContext(batch, info, None)) is None
 
 
 def test_with_termination_on_a_fallen_hopper_is_flagged_not_computed():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec
+from synbench.checkpoint_context import CheckpointContext
 from synbench.metrics import ucm
 from synbench.rollout import RolloutBatch
 from synbench.standard_metrics import UCMSynergyIndex, UCMSynergyIndexZ
@@ -179,15 +180,19 @@ def test_the_metric_reads_the_window_pairing_step_t_with_the_state_after_it():
     jac[:, 2:6] = jacobian(MEAN)
     info, settings = _context()
     batch = _batch(jac, qpos)
-    assert UCMSynergyIndex().compute(batch, info, settings) == pytest.approx(1.5, abs=1e-12)
-    assert UCMSynergyIndexZ().compute(batch, info, settings) == pytest.approx(0.5 * math.log(2.0), abs=1e-12)
+    assert UCMSynergyIndex().measure(CheckpointContext(batch, info, settings)) == pytest.approx(
+        1.5, abs=1e-12
+    )
+    assert UCMSynergyIndexZ().measure(CheckpointContext(batch, info, settings)) == pytest.approx(
+        0.5 * math.log(2.0), abs=1e-12
+    )
 
 
 def test_the_metric_is_not_applicable_without_a_task_jacobian():
     info, settings = _context()
     batch = _batch(None, np.random.default_rng(4).standard_normal((4, 9, 3)))
-    assert UCMSynergyIndex().compute(batch, info, settings) is None
-    assert UCMSynergyIndexZ().compute(batch, info, settings) is None
+    assert UCMSynergyIndex().measure(CheckpointContext(batch, info, settings)) is None
+    assert UCMSynergyIndexZ().measure(CheckpointContext(batch, info, settings)) is None
 
 
 def test_the_z_form_is_not_applicable_at_a_bound():
@@ -197,8 +202,8 @@ def test_the_z_form_is_not_applicable_at_a_bound():
     qpos[:, 3:7] = (MEAN + 0.01 * A[:, None] * n)[:, None, :]
     info, settings = _context()
     batch = _batch(jac, qpos)
-    assert UCMSynergyIndex().compute(batch, info, settings) == pytest.approx(3.0, abs=1e-9)
-    assert UCMSynergyIndexZ().compute(batch, info, settings) is None
+    assert UCMSynergyIndex().measure(CheckpointContext(batch, info, settings)) == pytest.approx(3.0, abs=1e-9)
+    assert UCMSynergyIndexZ().measure(CheckpointContext(batch, info, settings)) is None
 
 
 # --- ΔVz₀ (comparable across DOF) and the shuffled-trials surrogate -------------------------------------
@@ -271,3 +276,25 @@ def test_the_surrogate_is_seeded_and_keeps_each_joints_variance():
     assert first.delta_v_shuffled == again.delta_v_shuffled != other.delta_v_shuffled
     assert first.delta_v == other.delta_v  # the observed index does not depend on the shuffles
     assert math.isnan(ucm.ucm_analysis(qpos, jac).delta_v_shuffled)  # no shuffles asked: none made
+
+
+def test_the_four_ucm_metrics_share_one_analysis_per_checkpoint_through_the_context(monkeypatch):
+    """One UCM analysis (with its 200 shuffles) per checkpoint, however many UCM metrics read it."""
+    import synbench.standard_metrics as standard
+
+    calls = []
+    real = standard.ucm.ucm_analysis
+    monkeypatch.setattr(standard.ucm, "ucm_analysis", lambda *a, **k: calls.append(1) or real(*a, **k))
+    n, o1, _ = bases(MEAN)
+    rng = np.random.default_rng(6)
+    qpos = rng.standard_normal((4, 9, 3))
+    jac = np.broadcast_to(jacobian(MEAN), (4, 8, 2, 3)).copy()
+    qpos[:, 3:7] = (MEAN + 0.02 * (A[:, None] * n + B[:, None] * o1))[:, None, :]
+    info, settings = _context()
+    batch = _batch(jac, qpos)
+    metrics = (UCMSynergyIndex(), UCMSynergyIndexZ(), standard.UCMSynergyIndexZ0(), standard.UCMCovariation())
+    context = CheckpointContext(batch, info, settings, step=100)
+    first = [m.measure(context) for m in metrics]
+    assert len(calls) == 1 and all(v is not None for v in first)
+    again = CheckpointContext(batch, info, settings, step=100)  # another checkpoint: nothing carried over
+    assert [m.measure(again) for m in metrics] == first and len(calls) == 2

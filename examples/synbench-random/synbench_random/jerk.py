@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from synbench import AgentInfo, EvaluationSettings, RolloutBatch, RunLevel
+from synbench import CheckpointContext, RunLevel
 
 
 class ActionJerk:
@@ -24,8 +24,9 @@ class ActionJerk:
         RunLevel("action_jerk", "mean_last:3", description="action jerk, mean of the last 3 checkpoints"),
     )
 
-    def compute(self, batch: RolloutBatch, agent: AgentInfo, settings: EvaluationSettings) -> float | None:
+    def measure(self, context: CheckpointContext) -> float | None:
         """``batch.ctrl`` has shape (R, T, J); returns a float, or ``None`` for rollouts of one step."""
+        batch = context.batch
         if batch.n_steps < 2:
             return None
         change = np.diff(batch.ctrl, axis=1)

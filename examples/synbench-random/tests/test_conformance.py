@@ -3,6 +3,7 @@
 import numpy as np
 from synbench_random import ActionJerk, UniformRandom
 
+from synbench import CheckpointContext
 from synbench.testing import FakeAgent, check_algorithm
 
 
@@ -26,4 +27,4 @@ def test_action_jerk_by_hand():
         reward=np.zeros((1, 3)),
         dt=0.05,
     )
-    assert ActionJerk().compute(batch, None, None) == 2.5
+    assert ActionJerk().measure(CheckpointContext(batch, None, None)) == 2.5
