@@ -6,12 +6,11 @@ checkpoint and shared through the context, never through module state: the syner
 R² curves, flags) is :attr:`CheckpointContext.analysis`, and any other shared result (the core's UCM
 analysis; a plugin's own) is :meth:`CheckpointContext.shared`. A metric written against the older
 ``compute(batch, agent, settings)`` keeps working through :func:`measure` (deprecated: registering one
-warns).
+warns, :func:`synbench.plugins.warn_if_legacy`).
 """
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -86,16 +85,3 @@ def measure_batch(
 ) -> float | None:
     """:func:`measure` on a fresh context of ``batch``: a metric's value outside a run (tests, notebooks)."""
     return measure(metric, CheckpointContext(batch, agent, settings, step))
-
-
-def warn_if_legacy(metric: Any, plugin: str) -> None:
-    """Warn (``DeprecationWarning``) that a metric registered by ``plugin`` has only the old ``compute``."""
-    if callable(getattr(metric, "measure", None)):
-        return
-    warnings.warn(
-        f"plugin '{plugin}': metric '{getattr(metric, 'name', metric)}' defines compute(batch, agent, "
-        "settings), which is deprecated and stops working in synbench 0.3: define measure(context) "
-        "instead (context.batch, context.agent, context.settings; docs/plugins.md, \"Metric\")",
-        DeprecationWarning,
-        stacklevel=2,
-    )

@@ -20,6 +20,7 @@ import importlib
 import os
 import traceback
 import types
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -30,7 +31,6 @@ import pluggy
 
 from synbench import hookspecs
 from synbench.api import Agent, Algorithm, Executor, LegacyMetric, Metric, Reporter
-from synbench.checkpoint_context import warn_if_legacy
 from synbench.errors import PluginError
 from synbench.registry import Registry
 
@@ -262,6 +262,19 @@ def _register_one(registry: Registry[Any], plugin: str, status: PluginStatus, ki
     if kind == "metrics":
         warn_if_legacy(obj, plugin)
     status.registered.setdefault(kind, []).append(obj.name)
+
+
+def warn_if_legacy(metric: Any, plugin: str) -> None:
+    """Warn (``DeprecationWarning``) that a metric registered by ``plugin`` has only the old ``compute``."""
+    if callable(getattr(metric, "measure", None)):
+        return
+    warnings.warn(
+        f"plugin '{plugin}': metric '{getattr(metric, 'name', metric)}' defines compute(batch, agent, "
+        "settings), which is deprecated and stops working in synbench 0.3: define measure(context) "
+        'instead (context.batch, context.agent, context.settings; docs/plugins.md, "Metric")',
+        DeprecationWarning,
+        stacklevel=2,
+    )
 
 
 def _synbench_version() -> str:

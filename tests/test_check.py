@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 from conftest import REPO, run_cli
 
-from synbench.baseline import compare_metric, declared_tolerances, fingerprint, load_baseline
+from synbench.baseline import declared_tolerances, fingerprint, load_baseline
+from synbench.baseline_check import compare_metric
 from synbench.errors import BaselineError, SuiteError
 from synbench.suite import parse_suite
 from synbench.tolerance import DEFAULT_RULE, lookup, parse_assignment, parse_rule

@@ -8,11 +8,13 @@
   statement of the body after the docstring, so that a CLI command's option declarations (its signature)
   do not count;
 - **import chain**: the longest chain of module-level imports between core modules (imports inside
-  functions and under ``TYPE_CHECKING`` are not executed at import and are left out): how deep importing
-  one module pulls in the others;
+  functions and under ``TYPE_CHECKING`` are not executed at import and are left out; a package's
+  ``__init__`` runs from the module that first imports into it): how deep importing one module pulls in
+  the others;
 - **suite hand-offs**: for ``synbench run``'s planning of a standard suite, the sequence of core modules
   whose functions receive the suite (the validated ``Suite``, or its raw TOML tables) as an argument, in
-  call order, and how often that sequence returns to a module it has already left ("back and forth").
+  call order (the suite file's modules, ``synbench.suite*``, counted as one), and how often that
+  sequence returns to a module it has already left ("back and forth").
 
 Run from the repository root with the project's environment; nothing is written.
 """
@@ -21,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import itertools
 import json
 import sys
 from pathlib import Path
@@ -30,6 +33,7 @@ CORE = ROOT / "synbench"
 
 
 def module_name(path: Path) -> str:
+    """``synbench/store/writing.py`` → ``synbench.store.writing``."""
     parts = list(path.relative_to(ROOT).with_suffix("").parts)
     if parts[-1] == "__init__":
         parts = parts[:-1]
@@ -37,10 +41,12 @@ def module_name(path: Path) -> str:
 
 
 def core_modules() -> dict[str, Path]:
+    """Every module of the core by name."""
     return {module_name(p): p for p in sorted(CORE.rglob("*.py"))}
 
 
 def line_counts() -> dict[str, int]:
+    """Physical lines per core module."""
     return {name: len(path.read_text(encoding="utf-8").splitlines()) for name, path in core_modules().items()}
 
 
@@ -54,6 +60,7 @@ def _body_lines(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:
 
 
 def long_functions(limit: int) -> list[tuple[str, int]]:
+    """``(module:function, body lines)`` of every function whose body is longer than ``limit``."""
     found = []
     for name, path in core_modules().items():
         tree = ast.parse(path.read_text(encoding="utf-8"))
@@ -95,26 +102,32 @@ def _module_level_imports(name: str, path: Path, known: set[str]) -> set[str]:
 
     visit(tree.body)
     resolved = set()
+    own_packages = _ancestors(name)
     for target in found:
         while target and target not in known:
             target = target.rpartition(".")[0]
-        if target and target != name:
+        if target and target != name and target not in own_packages:
             resolved.add(target)
+            # importing a.b runs a's __init__ first, from the importer (not from a.b), unless the
+            # importer is inside a (its package is initialised before it)
+            resolved.update(p for p in _ancestors(target) if p in known and p not in own_packages)
     return resolved
 
 
+def _ancestors(name: str) -> set[str]:
+    parts = name.split(".")
+    return {".".join(parts[:i]) for i in range(1, len(parts))}
+
+
 def import_graph() -> dict[str, set[str]]:
+    """Module → the core modules its module-level imports execute."""
     modules = core_modules()
     known = set(modules)
-    graph = {name: _module_level_imports(name, path, known) for name, path in modules.items()}
-    for name in list(graph):  # importing a.b imports its package a first
-        parent = name.rpartition(".")[0]
-        if parent in graph and parent != name:
-            graph[name].add(parent)
-    return graph
+    return {name: _module_level_imports(name, path, known) for name, path in modules.items()}
 
 
 def longest_chain(graph: dict[str, set[str]]) -> list[str]:
+    """The longest chain of imports (a cycle, which Python meets half-initialised, is not followed)."""
     best: dict[str, list[str]] = {}
     on_path: set[str] = set()
 
@@ -154,7 +167,7 @@ def suite_handoffs(suite_file: str = "suites/locomotion.toml", profile: str = "s
                 return True
         return False
 
-    def profile_calls(frame, event, arg):  # noqa: ARG001 - sys.setprofile's signature
+    def profile_calls(frame, event, arg):
         if event != "call":
             return
         module = frame.f_globals.get("__name__", "")
@@ -174,17 +187,36 @@ def suite_handoffs(suite_file: str = "suites/locomotion.toml", profile: str = "s
 
 
 def _planner():
-    try:
+    if (CORE / "planning").is_dir():
         from synbench.planning import plan_run
-    except ImportError:
+    else:  # before synbench.planning
         from synbench.runner import plan_run
     return plan_run
 
 
+COMPONENTS = {
+    "synbench.suite_model": "synbench.suite",
+    "synbench.suite_profiles": "synbench.suite",
+    "synbench.suite_errors": "synbench.suite",
+}
+"""Modules counted as one component in the hand-offs (one concern split into files for size)."""
+
+
+def components(sequence: list[str]) -> list[str]:
+    """The hand-off sequence with each module replaced by its component, repeats merged."""
+    merged: list[str] = []
+    for module in sequence:
+        component = COMPONENTS.get(module, module)
+        if not merged or merged[-1] != component:
+            merged.append(component)
+    return merged
+
+
 def back_and_forth(sequence: list[str]) -> int:
+    """How often ``sequence`` returns to a module it has already left."""
     left: set[str] = set()
     returns = 0
-    for previous, current in zip(sequence, sequence[1:]):
+    for previous, current in itertools.pairwise(sequence):
         left.add(previous)
         if current in left:
             returns += 1
@@ -192,6 +224,7 @@ def back_and_forth(sequence: list[str]) -> int:
 
 
 def main() -> None:
+    """Print the figures."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--module-limit", type=int, default=600)
@@ -200,11 +233,13 @@ def main() -> None:
     lines = line_counts()
     graph = import_graph()
     chain = longest_chain(graph)
-    handoffs = suite_handoffs()
+    handoffs = components(suite_handoffs())
     figures = {
         "core_lines": sum(lines.values()),
         "core_modules": len(lines),
-        "modules_over_limit": {k: v for k, v in sorted(lines.items(), key=lambda i: -i[1]) if v > args.module_limit},
+        "modules_over_limit": {
+            k: v for k, v in sorted(lines.items(), key=lambda i: -i[1]) if v > args.module_limit
+        },
         "functions_over_limit": dict(long_functions(args.function_limit)),
         "longest_import_chain": chain,
         "suite_handoffs": handoffs,

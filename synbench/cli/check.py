@@ -93,7 +93,7 @@ def _delta(row: dict[str, Any]) -> str:
 
 def render_rich(report: dict[str, Any], console: Console, show_all: bool = False) -> None:
     """Print the rows of a check report that moved (every row with ``show_all``) and a summary."""
-    from synbench.baseline import moved
+    from synbench.baseline_check import moved
 
     rows = [r for r in report["comparisons"] if show_all or moved(r)]
     suite = report["suite"]
@@ -153,8 +153,9 @@ def check(
     show_all: bool = typer.Option(False, "--all", help="Show every comparison, not only what moved."),
 ) -> None:
     """Compare the latest run of RESULTS with a baseline; exit 1 on a regression, 2 on unusable input."""
-    from synbench.baseline import check as run_check
-    from synbench.baseline import junit_xml, load_baseline, tolerances_for
+    from synbench.baseline import load_baseline
+    from synbench.baseline_check import check as run_check
+    from synbench.baseline_check import junit_xml, tolerances_for
     from synbench.errors import BaselineError
     from synbench.store import Store, atomic_write_text
 

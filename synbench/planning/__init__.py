@@ -14,10 +14,28 @@ and its id rule are below this package (:mod:`synbench.cell`): workers never imp
 
 from __future__ import annotations
 
-from synbench.planning.evaluate import EvaluateOptions, parse_settings, plan_evaluation
-from synbench.planning.plan import Plan, plan_cells
-from synbench.planning.resources import Resources, algorithm_threads, decide_resources
-from synbench.planning.run import plan_run
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and editors; at run time see __getattr__
+    from synbench.planning.evaluate import EvaluateOptions, parse_settings, plan_evaluation
+    from synbench.planning.plan import Plan, plan_cells
+    from synbench.planning.resources import Resources, algorithm_threads, decide_resources
+    from synbench.planning.run import plan_run
+
+_WHERE = {
+    "EvaluateOptions": "synbench.planning.evaluate",
+    "parse_settings": "synbench.planning.evaluate",
+    "plan_evaluation": "synbench.planning.evaluate",
+    "Plan": "synbench.planning.plan",
+    "plan_cells": "synbench.planning.plan",
+    "Resources": "synbench.planning.resources",
+    "algorithm_threads": "synbench.planning.resources",
+    "decide_resources": "synbench.planning.resources",
+    "plan_run": "synbench.planning.run",
+}
+"""Each name of the package and its module: imported when first asked for (PEP 562), so that importing one
+module of the package (the runner's ``synbench.planning.resources``) does not import the others."""
 
 __all__ = [
     "EvaluateOptions",
@@ -30,3 +48,15 @@ __all__ = [
     "plan_evaluation",
     "plan_run",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'synbench.planning' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
