@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -25,7 +25,7 @@ from synbench.cell import (
     training_payload,
 )
 from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError
-from synbench.suite import Evaluation, Suite, Training
+from synbench.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
 
@@ -60,43 +60,6 @@ def _label(name: str, params: Mapping[str, Any], given: Mapping[str, Any]) -> st
     if not given:
         return name
     return name + "(" + ",".join(f"{k}={params[k]}" for k in sorted(given)) + ")"
-
-
-@dataclass(frozen=True)
-class AgentConfiguration:
-    """One agent configuration of a suite: an ``[[agents]]`` entry, or one value of its sweep."""
-
-    name: str
-    label: str | None
-    params: dict[str, Any]
-    sweep: tuple[str, Any] | None = None
-    training: Training | None = None
-    """The entry's training (its own ``training`` table over the suite's); ``None``: the suite's."""
-    entry: int = 0
-    """Index of the ``[[agents]]`` entry."""
-    evaluation: Evaluation | None = None
-    """The entry's evaluation (its own variability over the suite's); ``None``: the suite's."""
-
-
-def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
-    """Every agent entry and sweep value, in suite order."""
-    configs: list[AgentConfiguration] = []
-    for index, entry in enumerate(suite.agents):
-        training = suite.training_for(index) if entry.training is not None else None
-        evaluation = suite.evaluation_for(index) if entry.evaluation is not None else None
-        if entry.sweep is None:
-            configs.append(
-                AgentConfiguration(
-                    entry.name, entry.label, dict(entry.params), None, training, index, evaluation
-                )
-            )
-            continue
-        for value in entry.sweep.values:
-            params = {**entry.params, entry.sweep.param: value}
-            label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
-            sweep = (entry.sweep.param, value)
-            configs.append(AgentConfiguration(entry.name, label, params, sweep, training, index, evaluation))
-    return configs
 
 
 def effective_window(agent_window: WindowSpec, evaluation: Evaluation) -> WindowSpec:
@@ -153,31 +116,33 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
     for name in chosen:
         schedules.get(name, suite.training, "training")
     _check_metric_names(suite, plugins)
-    configurations = agent_configurations(suite)
-    _check_cell_count(suite, len(configurations), len(chosen))
+    # what the loop needs from the suite, read once
+    suite_training, suite_evaluation = suite.training, suite.evaluation
+    source, seeds, configurations = suite.source, suite.seed_list(), agent_configurations(suite)
+    _check_cell_count(source, len(configurations), len(chosen), len(seeds))
     labels: dict[str, tuple[str, tuple[Any, ...]]] = {}
     cells = []
     for config in configurations:
-        training = config.training or suite.training
-        evaluation = config.evaluation or suite.evaluation
-        where = f"{suite.source}: agents[{config.entry}] ('{config.name}')"
+        training = config.training or suite_training
+        evaluation = config.evaluation or suite_evaluation
+        where = f"{source}: agents[{config.entry}] ('{config.name}')"
         agent, params, info, settings = configure_agent(
             plugins,
             evaluation,
             config.name,
             config.params,
             where,
-            f"{suite.source}: agents[{config.entry}].name",
+            f"{source}: agents[{config.entry}].name",
         )
         label = config.label or _label(config.name, params, config.params)
-        _check_unique(config, label, params, training, labels, suite.source)
-        _check_sampling(plugins, chosen, settings, suite.source)
+        _check_unique(config, label, params, training, labels, source)
+        _check_sampling(plugins, chosen, settings, source)
         episode_steps, pairs = check_configuration(plugins, chosen, agent, info, params, settings, where)
         for algo_name in chosen:
             hyper = hyperparameters[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)
             schedule = schedules.get(algo_name, training, f"agents[{config.entry}].training")
-            for seed in suite.seed_list():
+            for seed in seeds:
                 # the id hashes the suite's own tables, so ids stay stable however the settings are
                 # represented (an entry's own variability is hashed as part of its evaluation table)
                 payload = training_payload(
@@ -230,13 +195,13 @@ def _check_metric_names(suite: Suite, plugins: Plugins) -> None:
             raise SuiteError(f"{suite.source}: metrics[{position}]: {exc}") from None
 
 
-def _check_cell_count(suite: Suite, configurations: int, algorithms: int) -> None:
-    count = configurations * algorithms * len(suite.seed_list())
+def _check_cell_count(source: str, configurations: int, algorithms: int, seeds: int) -> None:
+    count = configurations * algorithms * seeds
     if count > MAX_CELLS:
         raise SuiteError(
-            f"{suite.source}: the suite expands into {count:,} cells ({configurations} agent configurations "
-            f"× {algorithms} algorithms × {len(suite.seed_list())} seeds), more than {MAX_CELLS:,}; use "
-            "fewer seeds or sweep values, or split the suite"
+            f"{source}: the suite expands into {count:,} cells ({configurations} agent configurations "
+            f"× {algorithms} algorithms × {seeds} seeds), more than {MAX_CELLS:,}; use fewer seeds or "
+            "sweep values, or split the suite"
         )
 
 

@@ -35,6 +35,7 @@ from synbench.suite_model import (
     PROFILES,
     SUITE_NAME_PATTERN,
     VARIABILITY_EXAMPLE,
+    AgentConfiguration,
     AgentEntry,
     AlgorithmEntry,
     CheckTable,
@@ -57,6 +58,7 @@ from synbench.suite_model import (
     VariabilityTable,
     WindowOverride,
     _seeds,
+    agent_configurations,
 )
 from synbench.suite_profiles import _apply_profile, _profiles
 
@@ -77,6 +79,7 @@ __all__ = [
     "PROFILES",
     "SUITE_NAME_PATTERN",
     "VARIABILITY_EXAMPLE",
+    "AgentConfiguration",
     "AgentEntry",
     "AlgorithmEntry",
     "CheckTable",
@@ -98,6 +101,7 @@ __all__ = [
     "TrainingOverride",
     "VariabilityTable",
     "WindowOverride",
+    "agent_configurations",
     "load_suite",
     "parse_suite",
     "read_toml",

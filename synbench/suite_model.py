@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -468,3 +469,40 @@ def _short(value: Any, limit: int = 60) -> str:
     """``repr(value)``, cut to about ``limit`` characters (an error line stays one short line)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 5] + " …" + text[-2:]
+
+
+@dataclass(frozen=True)
+class AgentConfiguration:
+    """One agent configuration of a suite: an ``[[agents]]`` entry, or one value of its sweep."""
+
+    name: str
+    label: str | None
+    params: dict[str, Any]
+    sweep: tuple[str, Any] | None = None
+    training: Training | None = None
+    """The entry's training (its own ``training`` table over the suite's); ``None``: the suite's."""
+    entry: int = 0
+    """Index of the ``[[agents]]`` entry."""
+    evaluation: Evaluation | None = None
+    """The entry's evaluation (its own variability over the suite's); ``None``: the suite's."""
+
+
+def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
+    """Every agent entry and sweep value, in suite order, each with its own training and evaluation."""
+    configs: list[AgentConfiguration] = []
+    for index, entry in enumerate(suite.agents):
+        training = suite.training_for(index) if entry.training is not None else None
+        evaluation = suite.evaluation_for(index) if entry.evaluation is not None else None
+        if entry.sweep is None:
+            configs.append(
+                AgentConfiguration(
+                    entry.name, entry.label, dict(entry.params), None, training, index, evaluation
+                )
+            )
+            continue
+        for value in entry.sweep.values:
+            params = {**entry.params, entry.sweep.param: value}
+            label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
+            sweep = (entry.sweep.param, value)
+            configs.append(AgentConfiguration(entry.name, label, params, sweep, training, index, evaluation))
+    return configs

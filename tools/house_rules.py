@@ -12,9 +12,9 @@
   ``__init__`` runs from the module that first imports into it): how deep importing one module pulls in
   the others;
 - **suite hand-offs**: for ``synbench run``'s planning of a standard suite, the sequence of core modules
-  whose functions receive the suite (the validated ``Suite``, or its raw TOML tables) as an argument, in
-  call order (the suite file's modules, ``synbench.suite*``, counted as one), and how often that
-  sequence returns to a module it has already left ("back and forth").
+  that hold the suite (the validated ``Suite``, or its raw TOML tables) as control passes between
+  functions, calls and returns alike (the suite file's modules, ``synbench.suite*``, counted as one), and
+  how often that sequence returns to a module it has already left ("back and forth").
 
 Run from the repository root with the project's environment; nothing is written.
 """
@@ -167,16 +167,21 @@ def suite_handoffs(suite_file: str = "suites/locomotion.toml", profile: str = "s
                 return True
         return False
 
-    def profile_calls(frame, event, arg):
-        if event != "call":
+    def in_core(frame) -> bool:
+        return frame is not None and frame.f_globals.get("__name__", "").startswith("synbench")
+
+    def note(frame) -> None:
+        module = frame.f_globals["__name__"]
+        if frame.f_code.co_name.startswith("<") or not carries_suite(frame):
             return
-        module = frame.f_globals.get("__name__", "")
-        if not module.startswith("synbench") or frame.f_code.co_name.startswith("<"):
-            return
-        if frame.f_code.co_argcount + frame.f_code.co_kwonlyargcount == 0:
-            return
-        if carries_suite(frame) and (not sequence or sequence[-1] != module):
+        if not sequence or sequence[-1] != module:
             sequence.append(module)
+
+    def profile_calls(frame, event, arg):
+        if event == "call" and in_core(frame):
+            note(frame)  # the suite passed into a function
+        elif event == "return" and in_core(frame) and in_core(frame.f_back):
+            note(frame.f_back)  # and control (with the suite) back to its caller
 
     sys.setprofile(profile_calls)
     try:

@@ -15,12 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from synbench.cells import agent_configurations
 from synbench.errors import InvalidParameterError, SynbenchError, UnknownNameError
 from synbench.model_sources import SourceRun
 from synbench.overlay import overlay
 from synbench.plugins import Plugins
-from synbench.suite import MAX_SEED, Suite
+from synbench.suite import MAX_SEED, Suite, agent_configurations
 
 if sys.version_info >= (3, 11):
     import tomllib
