@@ -62,7 +62,7 @@ Direction = Literal["higher", "lower", "neither"]
 # --------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class WindowSpec:
-    """Which steps of a rollout the synergy metrics look at (DESIGN.md §3, "Window").
+    """Which steps of a rollout the synergy metrics look at (docs/metrics.md §1.2, "Window").
 
     Attributes:
         kind: ``"distance"`` (running: length until ``distance`` metres are covered) or ``"fixed"``.

@@ -1,4 +1,4 @@
-"""The standard per-checkpoint metrics (DESIGN.md §3), as Metric objects over a RolloutBatch.
+"""The standard per-checkpoint metrics (docs/metrics.md §4, §5, §10), as Metric objects over a RolloutBatch.
 
 Each value is computed per rollout and then averaged over the R rollouts. The synergy areas (``sa``,
 ``spatial_sa``) are in :mod:`synbench.synergy_analysis`: they share one analysis of the checkpoint's window.

@@ -372,3 +372,59 @@ def test_the_controls_table_of_docs_controls_md_is_the_codes_output():
         "docs/controls.md's table differs from synbench.controls; regenerate it with "
         "`.venv/bin/python docs/make_controls.py`"
     )
+
+
+def _make_architecture():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_architecture", REPO / "docs" / "make_architecture.py")
+    make = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make)
+    return make
+
+
+def test_the_layout_of_docs_architecture_md_lists_every_module_as_its_docstring_says():
+    make = _make_architecture()
+    text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
+    block = re.search(re.escape(make.START) + r"\n(.*?)\n" + re.escape(make.END), text, re.S)
+    assert block, "docs/architecture.md lacks its layout markers"
+    assert block.group(1) == make.layout_markdown(), (
+        "docs/architecture.md's layout differs from the modules; regenerate it with "
+        "`.venv/bin/python docs/make_architecture.py`"
+    )
+
+
+def test_every_module_and_name_docs_architecture_md_names_exists():
+    """The data-flow picture and the 'where does my change go' section name modules that exist."""
+    import importlib
+
+    make = _make_architecture()
+    text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
+    text = re.sub(re.escape(make.START) + r".*?" + re.escape(make.END), "", text, flags=re.S)  # generated
+    names = set(re.findall(r"\b(synbench(?:_[a-z]+)?(?:\.[A-Za-z_]+)*)", text))
+    assert len(names) > 40
+    for name in sorted(names):
+        parts = name.split(".")
+        for cut in range(len(parts), 0, -1):  # the longest importable prefix, then attributes
+            try:
+                target = importlib.import_module(".".join(parts[:cut]))
+            except ModuleNotFoundError:
+                continue
+            for attribute in parts[cut:]:
+                assert hasattr(target, attribute), f"docs/architecture.md names {name}: no {attribute}"
+                target = getattr(target, attribute)
+            break
+        else:
+            raise AssertionError(f"docs/architecture.md names {name}, which is no module")
+
+
+def test_no_source_file_cites_a_file_users_do_not_have():
+    """Docstrings cite the docs (docs/architecture.md, docs/metrics.md), never the design notes."""
+    cited = []
+    for folder in ("synbench", "plugins", "examples", "docs", "benchmarks", "tools"):
+        for path in (REPO / folder).rglob("*"):
+            if path.suffix in (".py", ".md") and path.is_file():
+                text = path.read_text(encoding="utf-8")
+                if re.search(r"DESIGN(\.md)?\s*§|DESIGN\.md|\.\./shared|reference/[a-z_]+\.md", text):
+                    cited.append(str(path.relative_to(REPO)))
+    assert not cited, f"these cite files outside the repository: {cited}"

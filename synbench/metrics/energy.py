@@ -1,6 +1,6 @@
 """Energy, performance and coordination metrics: pure functions on rollout arrays.
 
-Definitions follow DESIGN.md §3 and the thesis (eqs. 2.2.2-2.2.4, 4.2.3, §2.3.1.3). Shapes use
+Definitions follow docs/metrics.md §4 and the thesis (eqs. 2.2.2-2.2.4, 4.2.3, §2.3.1.3). Shapes use
 R rollouts, T env steps and J actuated joints (see :mod:`synbench.rollout` for the arrays they come from).
 Per-rollout metrics return a float64 array of shape ``(R,)``; a checkpoint's value is their mean.
 

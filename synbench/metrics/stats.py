@@ -1,4 +1,4 @@
-"""Statistics between algorithms, per metric, over seeds (DESIGN.md §3 "Statistics").
+"""Statistics between algorithms, per metric, over seeds (docs/metrics.md §6, "Statistics").
 
 - :func:`summary`: mean, sd (ddof 1), n and a percentile-bootstrap CI of the mean, drawn only from the
   :class:`numpy.random.Generator` passed in (never global randomness).

@@ -1,6 +1,6 @@
 """Motor-synergy metrics: PCA R² curves of action matrices, their areas, and run-level summaries.
 
-Pure functions on numpy arrays (numpy only; see DESIGN.md §3 and docs/metrics.md). Notation for one
+Pure functions on numpy arrays (numpy only; definitions in docs/metrics.md §1). Notation for one
 checkpoint: R rollouts of T steps of J joints. Signals are the applied control in actuator units
 (dimensionless, ctrl range [-1, 1]) unless a suite chooses actuator force (N·m).
 
