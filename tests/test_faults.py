@@ -19,41 +19,7 @@ from typing import Any
 
 import pytest
 from conftest import REPO, SYNBENCH, make_plugin_dist, run_cli
-
-GATED_PLUGIN = """
-import os, time
-from pathlib import Path
-
-from synbench import hookimpl
-from synbench.testing import FakeAgent, FakeAlgorithm
-
-
-class GatedAlgorithm(FakeAlgorithm):
-    # FakeAlgorithm that holds after its first checkpoint while $SYNBENCH_TEST_GATE exists
-
-    def train(self, context):
-        gate = Path(os.environ["SYNBENCH_TEST_GATE"])
-        calls, evaluate = [], context.on_checkpoint
-
-        def on_checkpoint(step, policy):
-            evaluate(step, policy)
-            calls.append(step)
-            while len(calls) == 1 and gate.exists():
-                time.sleep(0.05)
-
-        context.on_checkpoint = on_checkpoint
-        super().train(context)
-
-
-@hookimpl
-def register_agents(register):
-    register(FakeAgent())
-
-
-@hookimpl
-def register_algorithms(register):
-    register(GatedAlgorithm(name="gated", description="holds at its first checkpoint while a gate exists"))
-"""
+from gated_plugin import GATED_PLUGIN
 
 SUITE = """
 seeds = 2

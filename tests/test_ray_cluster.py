@@ -35,6 +35,7 @@ from pathlib import Path
 
 import pytest
 from conftest import REPO, SYNBENCH, make_plugin_dist, run_cli
+from gated_plugin import GATED_PLUGIN
 
 pytest.importorskip("ray")
 
@@ -48,14 +49,15 @@ import json, os, time, uuid
 from pathlib import Path
 
 from synbench import hookimpl
-from synbench.testing import FakeAgent, FakeAlgorithm
+from synbench.testing import FakeAgent
+from synbench_gated import GatedAlgorithm
 
 
-class MarkedAlgorithm(FakeAlgorithm):
-    # FakeAlgorithm that leaves a marker (its node, what it sees of the results directory) when it starts,
-    # and holds after its first checkpoint while $SYNBENCH_TEST_GATE exists
+class MarkedAlgorithm(GatedAlgorithm):
+    # the gated algorithm (tests/gated_plugin.py) that leaves a marker when it starts: its node and what
+    # it sees of the results directory
 
-    def train(self, context):
+    def on_start(self, context):
         results = Path(os.environ["SYNBENCH_TEST_RESULTS"])
         marker = {
             "joints": context.agent.params["joints"],
@@ -67,17 +69,6 @@ class MarkedAlgorithm(FakeAlgorithm):
         }
         markers = Path(os.environ["SYNBENCH_TEST_MARKERS"])
         (markers / f"{uuid.uuid4().hex}.json").write_text(json.dumps(marker))
-        gate = Path(os.environ["SYNBENCH_TEST_GATE"])
-        calls, evaluate = [], context.on_checkpoint
-
-        def on_checkpoint(step, policy):
-            evaluate(step, policy)
-            calls.append(step)
-            while len(calls) == 1 and gate.exists():
-                time.sleep(0.05)
-
-        context.on_checkpoint = on_checkpoint
-        super().train(context)
 
 
 @hookimpl
@@ -291,7 +282,7 @@ def cluster() -> Iterator[Cluster]:
         site = make_plugin_dist(
             base / "site",
             "synbench-marked",
-            {"synbench_marked": MARKED_PLUGIN},
+            {"synbench_gated": GATED_PLUGIN, "synbench_marked": MARKED_PLUGIN},
             {"marked": "synbench_marked"},
         )
         suite = base / "two-nodes.toml"
