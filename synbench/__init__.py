@@ -58,7 +58,7 @@ from synbench.hyperparameters import hyperparameter
 from synbench.hyperparameters import resolve as resolve_hyperparameters
 from synbench.metric_table import REDUCTIONS, RunLevel
 from synbench.parameter_kinds import KINDS as PARAMETER_KINDS
-from synbench.parameter_kinds import TypeCheck, parameter
+from synbench.parameter_kinds import KeyedTypeError, TypeCheck, parameter
 from synbench.parameter_kinds import boolean as check_bool
 from synbench.parameter_kinds import device as check_device
 from synbench.parameter_kinds import integer as check_int
@@ -90,6 +90,7 @@ __all__ = [
     "EvaluationSettings",
     "Executor",
     "InvalidParameterError",
+    "KeyedTypeError",
     "Metric",
     "MissingCapability",
     "MujocoModel",

@@ -24,7 +24,7 @@ from synbench.cell import (
     id_hyperparameters,
     training_payload,
 )
-from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError
+from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError, key_suffix
 from synbench.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
@@ -126,13 +126,9 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         training = config.training or suite_training
         evaluation = config.evaluation or suite_evaluation
         where = f"{source}: agents[{config.entry}] ('{config.name}')"
+        entry = f"{source}: agents[{config.entry}]"
         agent, params, info, settings = configure_agent(
-            plugins,
-            evaluation,
-            config.name,
-            config.params,
-            where,
-            f"{source}: agents[{config.entry}].name",
+            plugins, evaluation, config.name, config.params, where, f"{entry}.name", f"{entry}.params"
         )
         label = config.label or _label(config.name, params, config.params)
         _check_unique(config, label, params, training, labels, source)
@@ -212,6 +208,7 @@ def configure_agent(
     given: Mapping[str, Any],
     where: str,
     name_where: str,
+    params_where: str | None = None,
 ) -> tuple[Any, dict[str, Any], AgentInfo, EvaluationSettings]:
     """Resolve one agent configuration: the agent, its parameters, its info and its evaluation settings.
 
@@ -222,6 +219,8 @@ def configure_agent(
         given: the parameters the suite (or ``synbench evaluate``) gives.
         where: the configuration's location in messages (e.g. ``suite.toml: agents[0] ('arm3d')``).
         name_where: the location of the agent's name, for an unknown name.
+        params_where: the key path of the configuration's parameters (``suite.toml: agents[0].params``),
+            to which an invalid value's own key is appended; ``None``: ``where`` names them.
 
     Raises:
         SuiteError: an unknown agent, invalid parameters, a window that does not fit the evaluation, or a
@@ -235,7 +234,7 @@ def configure_agent(
         params = resolve_parameters(agent.parameters(), given, where)
         info = agent.info(params)  # may refuse a combination of individually valid values
     except InvalidParameterError as exc:
-        raise SuiteError(_located(str(exc), where, agent_name)) from None
+        raise SuiteError(_located(str(exc), where, agent_name, exc.key, params_where)) from None
     settings = evaluation_settings(evaluation, info)
     _check_window(settings, where)
     _check_source_signal(settings, info, where)
@@ -331,7 +330,8 @@ def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> 
     try:
         return plugins.algorithms.get(algo_name).resolve_hyperparameters(given)
     except InvalidParameterError as exc:
-        raise SuiteError(f"{suite.source}: algorithms.{algo_name}.hyperparameters: {exc}") from None
+        path = f"algorithms.{algo_name}.hyperparameters{key_suffix(exc.key)}"
+        raise SuiteError(f"{suite.source}: {path}: {exc}") from None
 
 
 def _check_schedule(
@@ -353,16 +353,26 @@ def _check_schedule(
         )
 
 
-def _located(message: str, where: str, agent_name: str) -> str:
+def _located(
+    message: str,
+    where: str,
+    agent_name: str,
+    key: tuple[str | int, ...] = (),
+    params_where: str | None = None,
+) -> str:
     """An agent's parameter error prefixed with its suite location, naming the agent once.
 
     ``resolve_parameters`` was given ``where`` as the owner; an agent's own ``info`` names itself
-    (``agent 'x': ...``), which the location already does.
+    (``agent 'x': ...``), which the location already does. With the value's ``key`` and the key path of
+    the parameters (``params_where``) the location is the full key path of the bad value
+    (``suite.toml: agents[0].params.kwargs.nested ('gymnasium')``).
     """
-    if message.startswith(where):
-        return message
     own = f"agent '{agent_name}': "
-    return f"{where}: {message[len(own) :] if message.startswith(own) else message}"
+    text = message[len(where) :].removeprefix(": ") if message.startswith(where) else message
+    text = text.removeprefix(own)
+    if key and params_where is not None:
+        return f"{params_where}{key_suffix(key)} ('{agent_name}'): {text}"
+    return f"{where}: {text}"
 
 
 def episode_limit(env: Any) -> int | None:

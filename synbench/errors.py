@@ -28,7 +28,24 @@ class PluginError(SynbenchError):
 
 
 class InvalidParameterError(SynbenchError, ValueError):
-    """A parameter value outside what an agent or algorithm accepts."""
+    """A parameter value outside what an agent or algorithm accepts.
+
+    Args:
+        message: what is wrong, what is valid, what was given.
+        key: where in the owner's table, as keys and list indices (``("net_arch", 1)``,
+            ``("kwargs", "nested")``), so that a suite error names the full key path
+            (``algorithms.sac.hyperparameters.net_arch[1]``); ``()`` where unknown. A plugin's own check
+            may give it; :class:`synbench.ParameterSpec` sets at least the parameter's name.
+    """
+
+    def __init__(self, message: str = "", key: tuple[str | int, ...] = ()) -> None:
+        super().__init__(message)
+        self.key = tuple(key)
+
+
+def key_suffix(key: tuple[str | int, ...]) -> str:
+    """``("net_arch", 1)`` → ``".net_arch[1]"``, to append to a table's key path."""
+    return "".join(f"[{part}]" if isinstance(part, int) else f".{part}" for part in key)
 
 
 class StoreError(SynbenchError):

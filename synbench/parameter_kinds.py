@@ -63,13 +63,29 @@ def string(value: Any) -> str:
     return value
 
 
+class KeyedTypeError(TypeError):
+    """A type check's refusal of one element of a list or table: ``key`` says which (indices, keys).
+
+    :meth:`synbench.ParameterSpec.check` names it in the message and the error's key path.
+    """
+
+    def __init__(self, key: tuple[str | int, ...]) -> None:
+        super().__init__(key)
+        self.key = tuple(key)
+
+
 def layers(value: Any) -> list[int]:
     """Accept a non-empty list of positive layer widths; return a new list of ints."""
     if isinstance(value, str | bytes) or not isinstance(value, list | tuple) or not value:
         raise TypeError
-    widths = [integer(width) for width in value]
-    if any(width < 1 for width in widths):
-        raise TypeError
+    widths = []
+    for index, width in enumerate(value):
+        try:
+            widths.append(integer(width))
+        except TypeError:
+            raise KeyedTypeError((index,)) from None
+        if widths[-1] < 1:
+            raise KeyedTypeError((index,))
     return widths
 
 

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from synbench.errors import InvalidParameterError
+from synbench.errors import InvalidParameterError, key_suffix
 
 
 @dataclass(frozen=True)
@@ -90,18 +90,23 @@ class ParameterSpec:
         if self.convert is not None:
             try:
                 value = self.convert(value)
-            except TypeError:
-                words, got = self.valid_values(), type(value).__name__
+            except InvalidParameterError as exc:  # the check's own words, and where in the value
+                raise InvalidParameterError(str(exc), (self.name, *exc.key)) from None
+            except TypeError as exc:
+                where = tuple(getattr(exc, "key", ()))
+                words, got = self.valid_values(), _what_was_given(value, self.name, where)
                 valid = (
                     f"{self.kind} (got {got})"
                     if words == "any value"
                     else f"{words} (it must be {self.kind}; got {got})"
                 )
                 raise InvalidParameterError(
-                    f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {valid}."
+                    f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {valid}.",
+                    (self.name, *where),
                 ) from None
         bad = InvalidParameterError(
-            f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {self.valid_values()}."
+            f"{owner}: invalid value {value!r} for {noun} '{self.name}'; valid: {self.valid_values()}.",
+            (self.name,),
         )
         if self.choices is not None:
             if value not in self.choices or isinstance(value, bool) != isinstance(self.choices[0], bool):
@@ -117,6 +122,19 @@ class ParameterSpec:
             if self.maximum is not None and value > self.maximum:
                 raise bad
         return value
+
+
+def _what_was_given(value: Any, name: str, key: tuple[str | int, ...]) -> str:
+    """``list``, or ``'x' at net_arch[1]`` where a type check named the element it refused."""
+    if not key:
+        return type(value).__name__
+    element = value
+    try:
+        for part in key:
+            element = element[part]
+    except (KeyError, IndexError, TypeError):
+        return f"{type(value).__name__}, refused at {name}{key_suffix(key)}"
+    return f"{element!r} at {name}{key_suffix(key)}"
 
 
 def resolve_parameters(
@@ -148,7 +166,8 @@ def resolve_parameters(
         hint = did_you_mean(unknown[0], by_name)
         raise InvalidParameterError(
             f"{owner}: unknown {noun} '{unknown[0]}'.{hint} Valid {noun}s: "
-            f"{', '.join(sorted(by_name)) or '(none)'}."
+            f"{', '.join(sorted(by_name)) or '(none)'}.",
+            (unknown[0],),
         )
     return {
         name: spec.check(given[name] if name in given else copy.deepcopy(spec.default), owner, noun)

@@ -89,7 +89,10 @@ def test_algorithm_base_gives_defaults_parameters_and_resolution() -> None:
          r">= -1\.0 and <= 1\.0 \(it must be a number; got str\)\."),
         ({"level": 2.0}, r"invalid value 2\.0 for hyperparameter 'level'; valid: >= -1\.0 and <= 1\.0"),
         ({"repeats": True}, r"hyperparameter 'repeats'; valid: >= 1 \(it must be an integer; got bool\)"),
-        ({"net_arch": [8, 0]}, r"'net_arch'; valid: a non-empty list of positive integers \(got list\)\."),
+        (
+            {"net_arch": [8, 0]},
+            r"'net_arch'; valid: a non-empty list of positive integers \(got 0 at net_arch\[1\]\)\.",
+        ),
     ],
 )  # fmt: skip
 def test_algorithm_base_messages(given: dict[str, Any], words: str) -> None:

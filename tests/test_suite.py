@@ -149,3 +149,46 @@ def test_ordinary_suite_names_are_valid(name):
         "training": {"steps": 10},
     }
     assert parse_suite(raw, "s.toml").suite.name == name
+
+
+NESTED = """
+seeds = 1
+[suite]
+name = "nested"
+[[agents]]
+name = "{agent}"
+params = {params}
+[algorithms.sac]
+hyperparameters = {hyper}
+[training]
+steps = 100
+checkpoints = 1
+[evaluation]
+rollouts = 2
+steps = 50
+"""
+
+
+@pytest.mark.parametrize(
+    ("agent", "params", "hyper", "path"),
+    [
+        ("arm3d", '{ dof = "seven" }', "{}", "agents[0].params.dof ('arm3d')"),
+        ("arm3d", "{ dof = 7 }", '{ net_arch = [64, "x"] }', "algorithms.sac.hyperparameters.net_arch[1]"),
+        ("arm3d", "{ dof = 7 }", "{ policy_kwargs = {} }", "algorithms.sac.hyperparameters.policy_kwargs"),
+        (
+            "gymnasium",
+            '{ id = "Hopper-v5", kwargs = { nested = 1 } }',
+            "{}",
+            "agents[0].params.kwargs.nested ('gymnasium')",
+        ),
+    ],
+)
+def test_an_error_in_a_nested_value_names_its_full_key_path(tmp_path, agent, params, hyper, path):
+    from synbench.cells import expand_cells
+    from synbench.plugins import load_plugins
+
+    suite_file = tmp_path / "nested.toml"
+    suite_file.write_text(NESTED.format(agent=agent, params=params, hyper=hyper))
+    with pytest.raises(SuiteError) as caught:
+        expand_cells(load_suite(suite_file), load_plugins())
+    assert str(caught.value).startswith(f"{suite_file}: {path}: "), str(caught.value)

@@ -24,6 +24,7 @@ import contextlib
 import copy
 import difflib
 import json
+import re
 import warnings
 from collections.abc import Iterator, Mapping
 from typing import TYPE_CHECKING, Any
@@ -231,7 +232,8 @@ class GymnasiumAgent:
             raise InvalidParameterError(
                 f"{owner}: invalid value {env_id!r} for parameter 'id': no such Gymnasium id.{hint} Valid: a "
                 "registered id (gymnasium.pprint_registry() lists them; 'module:Id-v0' imports a module that "
-                "registers more)."
+                "registers more).",
+                ("id",),
             ) from None
         except error.DependencyNotInstalled as exc:
             raise DependencyNotInstalled(
@@ -239,10 +241,12 @@ class GymnasiumAgent:
             ) from None
         except Exception as exc:  # the env's constructor refused its keyword arguments
             reason = _first_line(exc).split(" was raised from the environment creator")[0]
+            named = re.search(r"unexpected keyword argument '([^']+)'", reason)
             raise InvalidParameterError(
                 f"{owner}: invalid value {params['kwargs']!r} for parameter 'kwargs': "
                 f"gymnasium.make({env_id!r}) refused it ({type(exc).__name__}: {reason}); check the keys "
-                "against the env's documentation"
+                "against the env's documentation",
+                ("kwargs", named.group(1)) if named else ("kwargs",),
             ) from None
         space = env.action_space
 
