@@ -407,6 +407,7 @@ class EvaluationSettings:
             policy that has it (see :mod:`synbench.collector`).
         variability: what makes the R rollouts differ (:mod:`synbench.variability`); the default
             :data:`~synbench.variability.NO_VARIABILITY` is the thesis's protocol.
+        synergy_vaf: the VAF threshold of the synergy counts (:mod:`synbench.metrics.synergies`).
     """
 
     rollouts: int
@@ -425,6 +426,7 @@ class EvaluationSettings:
     degenerate_spread: float = 1e-3
     batched_rollouts: bool = False
     variability: Variability = NO_VARIABILITY
+    synergy_vaf: float = 0.9
 
 
 @runtime_checkable

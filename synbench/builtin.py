@@ -11,6 +11,7 @@ from synbench.hookspecs import Register, hookimpl
 from synbench.ray_executor import RayExecutor
 from synbench.standard_metrics import STANDARD_METRICS
 from synbench.synergy_analysis import SYNERGY_METRICS
+from synbench.synergy_extraction import SYNERGY_COUNTS
 
 COLUMN_ORDER = (
     "performance",
@@ -21,6 +22,8 @@ COLUMN_ORDER = (
     "energy_index",
     "sa",
     "spatial_sa",
+    "synergy_count",
+    "synergy_count_nmf",
     "ucm",
     "ucm_z",
     "ucm_z0",
@@ -62,7 +65,7 @@ def in_column_order(metrics: Iterable[Any], names: Sequence[str]) -> tuple[Any, 
     return tuple(by_name[name] for name in names)
 
 
-METRIC_ORDER = in_column_order((*STANDARD_METRICS, *SYNERGY_METRICS), COLUMN_ORDER)
+METRIC_ORDER = in_column_order((*STANDARD_METRICS, *SYNERGY_METRICS, *SYNERGY_COUNTS), COLUMN_ORDER)
 """The core's metric objects in :data:`COLUMN_ORDER`."""
 
 

@@ -167,6 +167,7 @@ ADDED_EVALUATION_KEYS = {
     "degenerate_spread": 1e-3,
     "batched_rollouts": False,
     "variability": {"kind": "none"},
+    "synergy_vaf": 0.9,
 }
 """``[evaluation]`` keys added after synbench 0.1.0, with their defaults: they enter a cell's id only when a
 suite sets them to another value, so the ids (and stored results) of existing suites stay valid."""

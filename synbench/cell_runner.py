@@ -34,6 +34,10 @@ from synbench.errors import SynbenchError
 from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
 from synbench.store import CheckpointRecord, cell_file
+from synbench.synergy_extraction import SYNERGY_COUNTS, synergy_file_bytes
+
+SYNERGY_COUNT_NAMES = frozenset(metric.name for metric in SYNERGY_COUNTS)
+"""A run that computes a synergy count also stores the checkpoint's synergy set (``synergies/<step>.npz``)."""
 
 Emit = Callable[[CellMessage], None]
 """Where a cell's messages go (in a worker: the executor's channel back to the driver)."""
@@ -214,6 +218,10 @@ class CellRunner:
         cell_id = self.job.cell.id
         rollout_file = cell_file(cell_id, "rollouts", f"{int(step)}.npz")
         files = {rollout_file: batch.to_bytes()}
+        if any(metric.name in SYNERGY_COUNT_NAMES for metric in self.metrics):
+            stored = synergy_file_bytes(context)  # the set its count metrics already extracted
+            if stored is not None:
+                files[cell_file(cell_id, "synergies", f"{int(step)}.npz")] = stored
         model_file = None
         if self.job.keeps_model(step):
             (self.scratch / "models").mkdir(exist_ok=True)

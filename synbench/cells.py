@@ -89,6 +89,7 @@ def evaluation_settings(evaluation: Evaluation, info: AgentInfo) -> EvaluationSe
         degenerate_spread=evaluation.degenerate_spread,
         batched_rollouts=evaluation.batched_rollouts,
         variability=variability_setting(evaluation),
+        synergy_vaf=evaluation.synergy_vaf,
     )
 
 

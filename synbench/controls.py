@@ -157,13 +157,15 @@ def apply_protocol(actions: np.ndarray, variability: Variability, seed: int = 0)
     )
 
 
-def _info(joints: int) -> AgentInfo:
+def control_info(joints: int) -> AgentInfo:
+    """The synthetic agent of the controls: J joints, dt 0.02 s, the arms' fixed window."""
     names = tuple(f"j{i}" for i in range(joints))
     window = WindowSpec("fixed", WINDOW[0], length=WINDOW[1])
     return AgentInfo("synthetic", {}, names, names, 0.02, "tracking_rms", window)
 
 
-def _settings(metric: str, protocol: ControlProtocol, joints: int) -> EvaluationSettings:
+def control_settings(metric: str, protocol: ControlProtocol, joints: int) -> EvaluationSettings:
+    """The evaluation settings of ``metric`` (its R² variant) under ``protocol``."""
     variant = metric.split(":", 1)[1] if metric.startswith("sa:") else "reference"
     return EvaluationSettings(
         rollouts=ROLLOUTS,
@@ -173,7 +175,7 @@ def _settings(metric: str, protocol: ControlProtocol, joints: int) -> Evaluation
         rule="simpson",
         signal="ctrl",
         align=protocol.align,
-        window=_info(joints).window,
+        window=control_info(joints).window,
         static_distance=1.0,
         static_signal_std=0.01,
         exclude_flagged=False,
@@ -198,7 +200,7 @@ def score(actions: np.ndarray, metric: str, protocol: ControlProtocol, seed: int
     """The synergy area ``metric`` (:data:`METRICS`) of ``actions`` (R, T, J) evaluated under ``protocol``."""
     joints = actions.shape[2]
     batch = apply_protocol(actions, protocol.variability, seed)
-    analysis = analyse_synergy(batch, _info(joints), _settings(metric, protocol, joints))
+    analysis = analyse_synergy(batch, control_info(joints), control_settings(metric, protocol, joints))
     name = "spatial_sa" if metric == "spatial_sa" else "sa"
     return ControlScore(analysis.metrics[name], analysis.flag_reason)
 
@@ -247,7 +249,9 @@ __all__ = [
     "ControlProtocol",
     "ControlScore",
     "apply_protocol",
+    "control_info",
     "control_row",
+    "control_settings",
     "control_table",
     "copied_actions",
     "latent_actions",

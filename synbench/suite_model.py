@@ -274,6 +274,13 @@ class Evaluation(_Strict):
         description="Collect the rollouts in lockstep with one batched policy call per step (faster for "
         "neural policies; their rounding differs from single calls, so it is opt-in).",
     )
+    synergy_vaf: float = Field(
+        0.9,
+        gt=0,
+        le=1,
+        description="VAF threshold of the synergy counts: the fewest spatial synergies (PCA, NMF) that "
+        "reconstruct this share of the variance (docs/metrics.md §11).",
+    )
     variability: VariabilityTable = Field(
         default_factory=lambda: NoVariabilityTable(kind="none"),
         description="Trial-to-trial variability of the rollouts: none (default), motor_noise, "

@@ -205,11 +205,12 @@ def test_the_first_party_table_has_the_thesis_columns_per_task():
         task: [d.name for d in table.run if d.shown_for(task)]
         for task in ("distance", "tracking_rms", "height_rms")
     }
-    assert shown == {
+    thesis = {
         "distance": ["performance", "convergence_steps", "performance_energy", "energy", "fsa", "dsa", "sea"],
         "tracking_rms": ["performance", "convergence_steps", "ee_index", "energy", "fsa", "dsa", "sea"],
         "height_rms": ["performance", "convergence_steps", "energy", "energy_ref", "fsa", "dsa", "sea"],
     }
+    assert shown == {task: [*names, "synergy_count"] for task, names in thesis.items()}  # + how many
     assert [by_name[n].reduce for n in ("fsa", "dsa", "sea")] == ["final", "delta", "range"]
     assert all(by_name[n].source == "sa" and by_name[n].respects_flags for n in ("fsa", "dsa", "sea"))
     assert by_name["sea"].direction == "lower" and by_name["fsa"].direction == "higher"

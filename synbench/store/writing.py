@@ -22,7 +22,7 @@ from synbench.store.files import atomic_write_bytes, atomic_write_text
 from synbench.store.reading import Store
 from synbench.store.records import CheckpointRecord, finite_or_none
 
-CELL_FILE_KINDS = ("rollouts", "models")
+CELL_FILE_KINDS = ("rollouts", "models", "synergies")
 """The sub-directories of ``cells/<cell id>/`` that hold a cell's files."""
 
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._=-]{0,199}")
