@@ -22,6 +22,7 @@ from synbench.metrics import exact, stats
 from synbench.store import Store
 from synbench.studies import build_studies
 from synbench.synergy_analysis import is_degenerate
+from synbench.synergy_report import synergy_sections
 
 REPORT_SCHEMA = "synbench.report"
 REPORT_SCHEMA_VERSION = 1
@@ -180,6 +181,7 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         "tables": tables,
         "studies": studies,
         "multiplicity": multiplicity,
+        "synergies": synergy_sections(cell_entries, store.root),
         "cells": cell_entries,
     }
 

@@ -124,3 +124,43 @@ def test_docs_controls_md_shows_the_validation_table_as_the_code_computes_it(val
         "docs/controls.md's synergy table differs from synbench.synergy_controls; regenerate it with "
         "`.venv/bin/python docs/make_controls.py`"
     )
+
+
+def test_a_run_stores_each_checkpoints_synergy_set_and_the_report_compares_them(tmp_path):
+    """The PD controller on the 7-DOF circle: its seeds' synergy sets are one set."""
+    from conftest import REPO as root
+    from synbench_reports.reporters import MarkdownReporter
+    from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
+
+    from synbench.leaderboard import build_report
+    from synbench.plugins import load_plugins
+    from synbench.runner import execute, plan_run
+    from synbench.store import Store
+
+    plugins = load_plugins()
+    only = ["label=Arm3D-7dof-circle", "algo=pd"]
+    plan = plan_run(root / "suites" / "arm_pd.toml", profile="smoke", only=only, out=tmp_path)
+    execute(plan, plugins=plugins)
+    store = Store.open(tmp_path)
+    try:
+        for cell in plan.cells:
+            (checkpoint,) = store.checkpoints(cell.id)
+            stored = load_synergy_set(
+                tmp_path / "cells" / cell.id / "synergies" / f"{checkpoint['step']}.npz"
+            )
+            assert stored.pca_count == checkpoint["metrics"]["synergy_count"]
+        report = build_report(store)
+    finally:
+        store.close()
+    (section,) = report["synergies"]
+    assert section["joints"] == list(plan.cells[0].actuators)
+    (diagonal, *_) = [r for r in section["similarity"] if r["method"] == "pca"]
+    assert diagonal["a"] == diagonal["b"] == "pd" and diagonal["pairs"] == 1
+    assert diagonal["similarity"] == pytest.approx(1.0)  # the controller's two seeds: one set of synergies
+    import io
+
+    text = io.StringIO()
+    MarkdownReporter().render(report, text)
+    assert "## Synergy sets: Arm3D-7dof-circle" in text.getvalue() and "| s_abduction |" in text.getvalue()
+    assert synergy_heatmaps(report, "Arm3D-7dof-circle") is not None
+    assert synergy_over_training(report, "Arm3D-7dof-circle") is not None

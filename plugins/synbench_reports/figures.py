@@ -22,6 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from synbench import RolloutBatch, TrackedPoint, region
+from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
 from synbench_reports.tables import adjusted_p
 
 Report = Mapping[str, Any]
@@ -651,6 +652,12 @@ def report_figures(report: Report, store_root: Path | None = None) -> Iterator[F
             ("training", "SA, performance and energy over training", training_curves(report, label)),
             ("run_metrics", "run-level metrics per algorithm with p-values", run_bars(report, label)),
             ("loadings", "spatial synergy loadings per joint", spatial_loadings(report, label)),
+            ("synergy_sets", "spatial synergies per joint (PCA)", synergy_heatmaps(report, label)),
+            (
+                "synergy_counts",
+                "synergy count and similarity to the final set",
+                synergy_over_training(report, label),
+            ),
             ("gait", "gait stance diagram", gait_diagram(report, label, store_root)),
             ("phase", "joint phase portrait", phase_portrait(report, label, store_root)),
             ("fingertip", "fingertip path vs target", fingertip_path(report, label, store_root)),

@@ -14,6 +14,7 @@ from html import escape
 from pathlib import Path
 from typing import Any, TextIO
 
+from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
     ADJUSTED_IN_BRACKETS,
     best_rows,
@@ -64,6 +65,24 @@ def _table_html(report: Mapping[str, Any], table: Mapping[str, Any]) -> list[str
         row = [f"p: {cells[0]}", "", *cells[1:]]
         out.append('<tr class="p">' + "".join(f"<td>{escape(c)}</td>" for c in row) + "</tr>")
     out.append("</table>")
+    return out
+
+
+def _synergy_html(report: Mapping[str, Any], label: str) -> list[str]:
+    """The configuration's synergy sets (counts, similarity, loadings), or nothing where none is stored."""
+    section = next((s for s in report.get("synergies", []) if s["agent"] == label), None)
+    if section is None:
+        return []
+    out = ["<h3>Synergy sets</h3>"]
+    for title, headers, rows in section_blocks(section):
+        if headers is None:
+            out.append(f'<p class="notes">{escape(rows[0][0])}</p>')
+            continue
+        out.append(f"<h4>{escape(title)}</h4><table><tr>")
+        out.extend(f"<th>{escape(h)}</th>" for h in headers)
+        out.append("</tr>")
+        out.extend("<tr>" + "".join(f"<td>{escape(c)}</td>" for c in cells) + "</tr>" for cells in rows)
+        out.append("</table>")
     return out
 
 
@@ -146,6 +165,7 @@ def render_html(report: Mapping[str, Any], store_root: Path | None = None) -> st
         if notes:
             out.append('<ul class="notes">' + "".join(f"<li>{escape(n)}</li>" for n in notes) + "</ul>")
         out.extend(figures.pop(label, []))
+        out.extend(_synergy_html(report, label))
         out.append("</section>")
     rest = [f for key in list(figures) for f in figures.pop(key)]  # a figure of no table (none today)
     if rest:

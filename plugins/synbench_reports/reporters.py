@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from typing import Any, TextIO
 
 from synbench_reports.escaping import csv_cell, markdown, one_line, terminal
+from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
     ADJUSTED_IN_BRACKETS,
     best_rows,
@@ -207,6 +208,21 @@ class MarkdownReporter:
             notes = table_notes(report, table)
             if notes:
                 stream.write("\n" + "\n".join(f"- {markdown(n)}" for n in notes) + "\n")
+        _synergy_markdown(report, stream)
+
+
+def _synergy_markdown(report: Mapping[str, Any], stream: TextIO) -> None:
+    """The synergy sets of every configuration that stored them (docs/metrics.md §11)."""
+    for section in report.get("synergies", []):
+        stream.write(f"\n## Synergy sets: {markdown(section['agent'])}\n")
+        for title, headers, rows in section_blocks(section):
+            if headers is None:
+                stream.write("\n" + markdown(rows[0][0]) + "\n")
+                continue
+            stream.write(f"\n**{markdown(title)}**\n\n| " + " | ".join(markdown(h) for h in headers) + " |\n")
+            stream.write("|" + "|".join(["---"] * len(headers)) + "|\n")
+            for cells in rows:
+                stream.write("| " + " | ".join(markdown(c) for c in cells) + " |\n")
 
 
 class JsonReporter:
