@@ -10,6 +10,7 @@ regressions::
     python reports/claims.py algorithms STORE --a sac --b td3       # two algorithms, agent by agent
     python reports/claims.py gait STORE [--with OTHER ...]          # gait modes, speeds, springs (ch. 4)
     python reports/claims.py protocols STORE --against OTHER        # the same models, two evaluations
+    python reports/claims.py synergies STORE --a sac --b td3        # synergy counts, similarity, W1 signs
     python reports/claims.py rejudge FILE... [--write]             # a claims file's trends made exact
 
 ``--with OTHER`` (repeatable) adds the finished cells of other stores of the same suite, profile and
@@ -38,6 +39,7 @@ import subprocess
 import sys
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -280,6 +282,91 @@ def algorithms_claims(report: Mapping[str, Any], a: str, b: str) -> dict[str, An
         }
         for alg, chosen in group.items():
             entry[alg]["per_checkpoint"] = _per_checkpoint(chosen, ("sa", "performance"))
+        out["agents"][label] = entry
+    return out
+
+
+OPPOSITE_PAIRS = {
+    "thighs": (("bthigh",), ("fthigh",)),
+    "limbs": (("bthigh", "bshin", "bfoot"), ("fthigh", "fshin", "ffoot")),
+}
+"""The thesis's Fig. 2.9 rules of HalfCheetah's first spatial synergy W1 after training: the back and front
+thighs of opposite signs ("thighs"), and every front-limb joint opposite to every back-limb joint
+("limbs"). Under random signs a rule holds with probability 1/2 and 2/2^6 = 1/32."""
+
+
+def _opposite(
+    weights: Sequence[float], joints: Sequence[str], back: Sequence[str], front: Sequence[str]
+) -> bool:
+    signs = {j: np.sign(w) for j, w in zip(joints, weights, strict=True)}
+    backs, fronts = {signs[j] for j in back}, {signs[j] for j in front}
+    return len(backs) == 1 and len(fronts) == 1 and backs != fronts and 0 not in backs | fronts
+
+
+def synergy_claims(report: Mapping[str, Any], store: str, a: str, b: str) -> dict[str, Any]:
+    """Per agent: the synergy counts of a and b, their similarity with chance, and W1's sign rules.
+
+    W1 (the first PCA direction) is read at each run's first and final checkpoint from the stored sets;
+    each rule is tested by an exact binomial test over the runs against its probability under random
+    signs (:data:`OPPOSITE_PAIRS`).
+    """
+    from scipy.stats import binomtest
+
+    from synbench.synergy_extraction import load_synergy_set
+
+    out: dict[str, Any] = {"a": a, "b": b, "agents": {}}
+    cells = finished(report)
+    for section in report.get("synergies", []):
+        label = section["agent"]
+        group = {
+            alg: [c for c in cells if c["agent_label"] == label and c["algorithm"] == alg] for alg in (a, b)
+        }
+        if not group[a] or not group[b]:
+            continue
+        entry: dict[str, Any] = {"joints": section["joints"], "threshold": section["threshold"]}
+        for alg in (a, b):
+            seeds = section["algorithms"][alg]["seeds"]
+            entry[alg] = {
+                "pca_count": describe([s["pca_count"] for s in seeds]),
+                "nmf_count": describe([s["nmf_count"] for s in seeds]),
+                "counts_over_training": section["algorithms"][alg]["counts"],
+                "along_training": section["algorithms"][alg]["along_training"],
+            }
+        entry[f"{a}_vs_{b}"] = {
+            "pca_count": welch(
+                *([s["pca_count"] for s in section["algorithms"][alg]["seeds"]] for alg in (a, b))
+            ),
+            "nmf_count": welch(
+                *([s["nmf_count"] for s in section["algorithms"][alg]["seeds"]] for alg in (a, b))
+            ),
+        }
+        entry["similarity"] = section["similarity"]
+        joints = section["joints"]
+        if all(j in joints for names in OPPOSITE_PAIRS["limbs"] for j in names):
+            rules: dict[str, Any] = {}
+            for rule, (back, front) in OPPOSITE_PAIRS.items():
+                chance = 0.5 if rule == "thighs" else 2 / 2 ** (len(back) + len(front))
+                for when in ("first", "final"):
+                    held = {}
+                    for alg in (a, b):
+                        held[alg] = []
+                        for cell in group[alg]:
+                            checkpoint = cell["checkpoints"][0 if when == "first" else -1]
+                            path = (
+                                Path(store) / "cells" / cell["id"] / "synergies" / f"{checkpoint['step']}.npz"
+                            )
+                            if path.is_file():
+                                held[alg].append(
+                                    _opposite(load_synergy_set(path).pca[0], joints, back, front)
+                                )
+                    runs = held[a] + held[b]
+                    test = binomtest(sum(runs), len(runs), chance) if runs else None
+                    rules[f"{rule}_{when}"] = {
+                        **{alg: f"{sum(v)}/{len(v)}" for alg, v in held.items()},
+                        "chance": chance,
+                        "p": None if test is None else float(test.pvalue),
+                    }
+            entry["w1_rules"] = rules
         out["agents"][label] = entry
     return out
 
@@ -684,6 +771,10 @@ def parser() -> argparse.ArgumentParser:
     again = sub.add_parser("rejudge", help="a claims file's Spearman p made exact, its family adjusted")
     again.add_argument("files", nargs="+")
     again.add_argument("--write", action="store_true", help="rewrite the files (else print what changes)")
+    synergy = sub.add_parser("synergies", help="two algorithms' synergy sets: counts, similarity, W1's signs")
+    synergy.add_argument("store")
+    synergy.add_argument("--a", required=True)
+    synergy.add_argument("--b", required=True)
     protocols = sub.add_parser("protocols", help="the same trained models under two evaluation protocols")
     protocols.add_argument("store")
     protocols.add_argument("--against", required=True, help="the other store (e.g. synbench evaluate of it)")
@@ -704,6 +795,8 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
         claims["stores"] = 1 + len(args.with_stores)
     elif args.kind == "protocols":
         return protocols_claims(report, load_report(args.against))
+    elif args.kind == "synergies":
+        claims = synergy_claims(report, args.store, args.a, args.b)
     else:
         claims = algorithms_claims(report, args.a, args.b)
     claims["variability"] = variability(report)

@@ -515,3 +515,33 @@ def test_rejudge_recovers_the_exact_p_from_rho_and_the_design_alone(claims):
     assert file["sea"]["spearman_p_approx"] == 0.001 and file["sea"]["spearman_p"] == pytest.approx(direct.p)
     assert file["multiplicity"]["size"] == 2 and "spearman_p_adjusted" in file["sea"]
     assert claims.rejudge(file) == []  # already exact: nothing changes twice
+
+
+def test_the_synergy_claims_read_w1s_signs_from_the_stored_sets(claims, tmp_path):
+    from scipy.stats import binomtest
+
+    from synbench.synergy_extraction import SynergySet
+    from synbench.synergy_report import synergy_sections
+
+    joints = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
+    running = np.array([0.5, 0.3, 0.2, -0.5, -0.4, -0.3])  # the back limb against the front limb
+    cells = []
+    for algorithm in ("sac", "td3"):
+        for seed in range(3):
+            cell = _cell("HC", algorithm, seed, {}, {}, [(0, False, {}), (10, False, {})])
+            cell.update(id=f"HC-{algorithm}-s{seed}", actuators=joints)
+            for step, w1 in ((0, np.array([1.0, 1, 1, 1, 1, 1]) * (-1) ** seed), (10, running)):
+                pca = np.eye(6)
+                pca[0] = w1 / np.linalg.norm(w1)
+                found = SynergySet(0.9, pca, np.linspace(0.5, 1, 6), 2, np.eye(12)[:2], np.ones((4, 2)),
+                                   np.array([0.5, 0.95]), 2)  # fmt: skip
+                path = tmp_path / "cells" / cell["id"] / "synergies" / f"{step}.npz"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(found.to_bytes())
+            cells.append(cell)
+    report = {"cells": cells, "synergies": synergy_sections(cells, tmp_path)}
+    rules = claims.synergy_claims(report, str(tmp_path), "sac", "td3")["agents"]["HC"]["w1_rules"]
+    assert rules["limbs_final"]["sac"] == rules["limbs_final"]["td3"] == "3/3"
+    assert rules["limbs_final"]["p"] == pytest.approx(binomtest(6, 6, 1 / 32).pvalue)
+    assert rules["thighs_first"]["sac"] == "0/3"  # every joint of one sign: the thighs are not opposite
+    assert rules["thighs_final"]["chance"] == 0.5
