@@ -489,7 +489,10 @@ def test_a_studys_suite_file_still_validates_and_its_command_names_it(study):
     profile = "quick"
     assert f"--profile {profile}" in readme
     suite = load_suite(study / "suite.toml", profile)
-    assert suite.suite.name == json.loads((study / "claims.json").read_text())["store_suite"]["suite"]["name"]
+    stored = json.loads((study / "claims.json").read_text())["store_suite"]["suite"]
+    # a study of another study's kept models reads the store of their synbench evaluate
+    evaluated = stored.get("description", "").startswith("checkpoints evaluated by synbench evaluate")
+    assert suite.suite.name == stored["name"] or (evaluated and "synbench evaluate" in readme)
 
 
 def test_rejudge_recovers_the_exact_p_from_rho_and_the_design_alone(claims):
