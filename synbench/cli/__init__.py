@@ -46,6 +46,7 @@ def _root(
 def _add_commands() -> None:
     from synbench.cli import (
         agents,
+        aggregate,
         algorithms,
         check,
         evaluate,
@@ -66,6 +67,7 @@ def _add_commands() -> None:
         robustness,
         validate,
         report,
+        aggregate,
         plot,
         render,
         check,

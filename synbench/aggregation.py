@@ -1,0 +1,146 @@
+"""Aggregates of a report across its configurations, with stratified-bootstrap intervals.
+
+IQM, mean, median and optimality gap, the probability of improvement of every algorithm pair, and
+performance profiles.
+
+The Python API behind ``synbench aggregate`` (docs/metrics.md §12). Each agent table of a JSON report
+(:func:`synbench.leaderboard.build_report`) is one **task**, each finished cell one **run**. A metric's
+run-level values are normalised per task by the min–max rule over every algorithm's runs of that task
+(:func:`synbench.metrics.aggregates.min_max_normalise`), flipped where the metric is lower-is-better on
+that task, so that 1 is always the task's best run; a descriptive metric (direction ``neither``) is
+aggregated unflipped. Runs without a value (failed cells, not applicable) are left out and counted;
+a task where some algorithm has no run is left out of that metric's aggregates and named.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from synbench.metrics import aggregates
+
+DEFAULT_METRICS = ("performance", "fsa", "sea")
+"""The metrics ``synbench aggregate`` aggregates unless told others."""
+
+PROFILE_TAUS = np.linspace(0.0, 1.0, 21)
+"""The thresholds of the performance profiles (normalised scores)."""
+
+
+def _direction(definition: Mapping[str, Any], performance_kind: str) -> str:
+    return (definition.get("direction_by_task") or {}).get(performance_kind) or definition["direction"]
+
+
+def task_scores(
+    report: Mapping[str, Any], metric: str
+) -> tuple[list[str], dict[str, list[np.ndarray]], dict[str, int], list[str], list[str]]:
+    """The raw run-level values of ``metric`` per algorithm and task.
+
+    Returns:
+        ``(tasks, scores, dropped, left_out, directions)``: the task labels kept, ``scores[algorithm][i]``
+        the values of task i's finished runs, how many runs of each algorithm had no value, the tasks left
+        out (some algorithm without a run), each kept task's direction (``higher``, ``lower``, ``neither``).
+
+    Raises:
+        KeyError: a metric the report has no run-level definition of.
+    """
+    definitions = {d["name"]: d for d in report["metrics"]}
+    definition = definitions[metric]
+    cells = [c for c in report["cells"] if c.get("status") == "done"]
+    algorithms = list(dict.fromkeys(c["algorithm"] for c in cells))
+    tasks, left_out, directions = [], [], []
+    scores: dict[str, list[np.ndarray]] = {a: [] for a in algorithms}
+    dropped = dict.fromkeys(algorithms, 0)
+    for table in report["tables"]:
+        label = table["agent"]
+        members = [c for c in cells if c["agent_label"] == label]
+        per_algorithm = {}
+        for algorithm in algorithms:
+            values = [c["run_metrics"].get(metric) for c in members if c["algorithm"] == algorithm]
+            finite = [float(v) for v in values if v is not None and np.isfinite(v)]
+            dropped[algorithm] += len(values) - len(finite)
+            per_algorithm[algorithm] = np.asarray(finite)
+        if any(v.size == 0 for v in per_algorithm.values()):
+            left_out.append(label)
+            continue
+        tasks.append(label)
+        directions.append(_direction(definition, members[0].get("performance") or "distance"))
+        for algorithm in algorithms:
+            scores[algorithm].append(per_algorithm[algorithm])
+    return tasks, scores, dropped, left_out, directions
+
+
+def _normalised(
+    scores: dict[str, list[np.ndarray]], directions: Sequence[str]
+) -> dict[str, list[np.ndarray]]:
+    """Min–max per task, each task flipped where its direction is ``lower``."""
+    out: dict[str, list[np.ndarray]] = {a: [] for a in scores}
+    for task, direction in enumerate(directions):
+        one = {a: [scores[a][task]] for a in scores}
+        scaled, _ = aggregates.min_max_normalise(one, higher_is_better=direction != "lower")
+        for a in scores:
+            out[a].append(scaled[a][0])
+    return out
+
+
+def _interval(interval: aggregates.Interval) -> dict[str, float]:
+    return {"value": interval.value, "low": interval.low, "high": interval.high}
+
+
+def aggregate(
+    report: Mapping[str, Any],
+    metric: str,
+    reps: int = aggregates.DEFAULT_REPS,
+    seed: int = aggregates.DEFAULT_SEED,
+) -> dict[str, Any]:
+    """The aggregates of one metric across the report's tasks (see the module docstring)."""
+    tasks, raw, dropped, left_out, directions = task_scores(report, metric)
+    out: dict[str, Any] = {
+        "metric": metric,
+        "tasks": tasks,
+        "tasks_left_out": left_out,
+        "directions": directions,
+        "normalisation": "min-max per task over every algorithm's runs; 1 = the task's best run",
+        "reps": reps,
+        "seed": seed,
+        "level": 0.95,
+        "runs_without_value": dropped,
+        "algorithms": {},
+        "improvement": [],
+        "profile": {"taus": PROFILE_TAUS.tolist()},
+    }
+    if not tasks:
+        return out
+    scores = _normalised(raw, directions)
+    for algorithm, runs in scores.items():
+        out["algorithms"][algorithm] = {
+            "runs": int(sum(r.size for r in runs)),
+            **{
+                name: _interval(aggregates.bootstrap(runs, statistic, reps, seed=seed))
+                for name, statistic in aggregates.AGGREGATES.items()
+            },
+        }
+        profile, low, high = aggregates.performance_profile(runs, PROFILE_TAUS, reps, seed=seed)
+        out["profile"][algorithm] = {"profile": profile.tolist(), "low": low.tolist(), "high": high.tolist()}
+    for x, y in itertools.permutations(scores, 2):
+        interval = aggregates.improvement_interval(scores[x], scores[y], reps, seed=seed)
+        out["improvement"].append({"x": x, "y": y, **_interval(interval)})
+    return out
+
+
+def aggregate_report(
+    report: Mapping[str, Any],
+    metrics: Sequence[str] = DEFAULT_METRICS,
+    reps: int = aggregates.DEFAULT_REPS,
+    seed: int = aggregates.DEFAULT_SEED,
+) -> dict[str, Any]:
+    """:func:`aggregate` for each metric the report defines (the others named in ``unknown``)."""
+    known = {d["name"] for d in report["metrics"]}
+    return {
+        "schema": "synbench.aggregates",
+        "schema_version": 1,
+        "aggregates": [aggregate(report, m, reps, seed) for m in metrics if m in known],
+        "unknown": [m for m in metrics if m not in known],
+    }
