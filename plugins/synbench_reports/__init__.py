@@ -1,4 +1,4 @@
-"""synbench_reports: the first-party reporters (rich terminal tables, Markdown, JSON, CSV, HTML)."""
+"""synbench_reports: the first-party reporters (rich, Markdown, JSON, CSV, HTML, tidy CSV, rliable)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from synbench import Register, hookimpl
 
 @hookimpl
 def register_reporters(register: Register) -> None:
-    """Register the rich, md, json, csv, csv-studies and html reporters."""
+    """Register the rich, md, json, csv, csv-studies, html, tidy and rliable reporters."""
+    from synbench_reports.exports import RliableReporter, TidyReporter
     from synbench_reports.html_report import HtmlReporter
     from synbench_reports.reporters import (
         CsvReporter,
@@ -24,5 +25,7 @@ def register_reporters(register: Register) -> None:
         CsvReporter(),
         CsvStudiesReporter(),
         HtmlReporter(),
+        TidyReporter(),
+        RliableReporter(),
     ):
         register(reporter)

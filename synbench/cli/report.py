@@ -115,7 +115,8 @@ def report(
         None,
         "--format",
         "-f",
-        help="Reporter: rich, md, json, csv, html (default: from the --output suffix, else rich).",
+        help="Reporter: rich, md, json, csv, html, tidy, rliable (default: the --output suffix's, "
+        "else rich).",
     ),
     test: str = typer.Option(
         "welch", "--test", help="Two-sample test: welch, student, mannwhitney or permutation (exact)."

@@ -1,0 +1,90 @@
+"""The tidy and rliable reporters: what pandas and rliable read, escaped, and the docs' snippet run."""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+
+import pytest
+from conftest import REPO, run_cli
+from synbench_reports.exports import TIDY_COLUMNS, RliableReporter, TidyReporter
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    out = tmp_path_factory.mktemp("exports") / "arm"
+    suite, only = str(REPO / "suites" / "arm_pd.toml"), "label=Arm3D-3dof-line,Arm3D-7dof-circle"
+    ran = run_cli("run", suite, "--profile", "smoke", "--seeds", "2", "--only", only, "--out", str(out), "-q")
+    assert ran.returncode == 0, ran.stderr
+    return out
+
+
+def test_the_tidy_table_holds_every_checkpoint_and_run_value_once(store, tmp_path):
+    pandas = pytest.importorskip("pandas")
+    path = tmp_path / "results.csv"
+    assert run_cli("report", str(store), "--format", "tidy", "-o", str(path)).returncode == 0
+    table = pandas.read_csv(path)
+    assert tuple(table.columns) == TIDY_COLUMNS
+    report = json.loads(run_cli("report", str(store), "--format", "json").stdout)
+    checkpoints = sum(len(cp["metrics"]) for c in report["cells"] for cp in c["checkpoints"])
+    runs = sum(len(c["run_metrics"]) for c in report["cells"])
+    assert len(table) == checkpoints + runs
+    assert set(table.level) == {"checkpoint", "run"} and table.run.nunique() == len(report["cells"])
+    one = report["cells"][0]
+    row = table[(table.run == one["id"]) & (table.level == "run") & (table.metric == "performance")]
+    assert row.value.item() == pytest.approx(one["run_metrics"]["performance"])
+
+
+def test_the_rliable_scores_are_runs_by_tasks_per_algorithm(store):
+    report = json.loads(run_cli("report", str(store), "--format", "json").stdout)
+    text = io.StringIO()
+    RliableReporter().render(report, text)
+    scores = json.loads(text.getvalue())
+    assert scores["tasks"] == ["Arm3D-3dof-line", "Arm3D-7dof-circle"]
+    performance = scores["metrics"]["performance"]
+    assert performance["directions"] == ["lower", "lower"]  # tracking: an RMS error
+    for algorithm in ("pd", "sac"):
+        matrix = performance["scores"][algorithm]
+        assert len(matrix) == 2 and all(len(row) == 2 for row in matrix)  # 2 seeds × 2 tasks
+    assert performance["task_min"][0] == min(
+        v for a in ("pd", "sac") for v in (r[0] for r in performance["scores"][a])
+    )
+
+
+def test_text_cells_of_the_tidy_table_cannot_start_a_formula():
+    report = {
+        "cells": [
+            {
+                "id": "=cmd|' /C calc'!A0",
+                "agent": "a",
+                "agent_label": "+1",
+                "algorithm": "@x",
+                "seed": 0,
+                "checkpoints": [{"step": 5, "flagged": False, "flag_reason": None, "metrics": {"=m": 1.0}}],
+                "run_metrics": {"fsa": None},
+            }
+        ]
+    }
+    text = io.StringIO()
+    TidyReporter().render(report, text)
+    rows = text.getvalue().splitlines()[1:]
+    assert all(not cell.startswith(("=", "+", "@")) for row in rows for cell in row.split(","))
+    assert rows[-1].endswith(",run,5,fsa,,,")  # not applicable: an empty value
+
+
+def test_the_pandas_snippet_of_docs_results_md_runs_on_a_real_export(store, tmp_path, monkeypatch):
+    pytest.importorskip("pandas")
+    text = (REPO / "docs" / "results.md").read_text(encoding="utf-8")
+    snippet = re.search(r"<!-- pandas-example -->\n```python\n(.*?)```", text, re.S).group(1)
+    assert (
+        run_cli("report", str(store), "--format", "tidy", "-o", str(tmp_path / "results.csv")).returncode == 0
+    )
+    assert (
+        run_cli("report", str(store), "--format", "rliable", "-o", str(tmp_path / "scores.json")).returncode
+        == 0
+    )
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(snippet, "docs/results.md", "exec"), namespace)
+    assert set(namespace["arrays"]) == {"pd", "sac"} and namespace["arrays"]["pd"].shape == (2, 2)
