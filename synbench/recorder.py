@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from synbench.cell import Cell
 from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
@@ -104,10 +105,14 @@ class RunRecorder:
         writer: the store's writer (a run already recorded with ``start_run``).
         cells: the cells this run executes.
         clock: monotonic seconds (for elapsed times).
+        log: a :class:`synbench.tensorboard_log.TensorBoardLog` that gets every recorded checkpoint too
+            (after the store has it), or ``None``.
     """
 
-    def __init__(self, writer: StoreWriter, cells: list[Cell], clock=time.monotonic) -> None:
-        self.writer, self.clock = writer, clock
+    def __init__(
+        self, writer: StoreWriter, cells: list[Cell], clock=time.monotonic, log: Any | None = None
+    ) -> None:
+        self.writer, self.clock, self.log = writer, clock, log
         self.cells = {c.id: _Tracked(c) for c in cells}
         self.outcomes: list[CellOutcome] = []
         self.dropped = 0
@@ -124,12 +129,16 @@ class RunRecorder:
             tracked.status, tracked.attempt, tracked.host = "running", message.attempt, message.host
             tracked.attempts += 1
             tracked.checkpoints, tracked.step, tracked.started = 0, 0, self.clock()
+            if self.log is not None:
+                self.log.start(tracked.cell)
             return
         if message.attempt != tracked.attempt or tracked.status != "running":
             self.dropped += 1
             return
         if isinstance(message, CheckpointDone):
             self.writer.add_checkpoint(tracked.cell.id, message.record, message.files)
+            if self.log is not None:
+                self.log.checkpoint(tracked.cell, message.record)
             tracked.checkpoints += 1
             tracked.step = message.record.step
         elif isinstance(message, CellFinished):

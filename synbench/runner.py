@@ -28,6 +28,7 @@ from synbench.recorder import CellState, Progress, RunRecorder
 from synbench.store import StoreWriter, check_output_dir, exclusive_run
 from synbench.suite import Suite
 from synbench.synergy_analysis import SYNERGY_METRICS
+from synbench.tensorboard_log import TensorBoardLog
 
 __all__ = [
     "KEEP_MODELS",
@@ -60,6 +61,7 @@ def execute(
     threads: int | None = None,
     keep_models: str | None = None,
     resources: Resources | None = None,
+    log_dir: Path | None = None,
 ) -> list[CellOutcome]:
     """Run the plan's cells and return their outcomes (a failed cell never stops the others).
 
@@ -79,6 +81,8 @@ def execute(
         resources: the workers and threads decided for the plan
             (:func:`synbench.planning.decide_resources`, as the CLI prints them); default: decided here
             from ``workers`` and ``threads`` by the same rule.
+        log_dir: write TensorBoard event files there, one run per cell
+            (:mod:`synbench.tensorboard_log`); ``None``: none.
 
     Raises:
         ValueError: an invalid ``workers``, ``threads`` or ``keep_models``.
@@ -92,9 +96,22 @@ def execute(
     check_output_dir(plan.out)  # a file, under a file, read-only: refused before anything is written
     session = _session(runner) if plan.to_run else contextlib.nullcontext()
     with session, exclusive_run(plan.out):  # an unreachable cluster is refused before anything is written
-        return _execute(
-            plan, resources.workers, resources.threads, runner, plugins, on_progress, save_models, keep_models
-        )
+        log = None if log_dir is None else TensorBoardLog(Path(log_dir))
+        try:
+            return _execute(
+                plan,
+                resources.workers,
+                resources.threads,
+                runner,
+                plugins,
+                on_progress,
+                save_models,
+                keep_models,
+                log,
+            )
+        finally:
+            if log is not None:
+                log.close()
 
 
 def _session(executor: Any) -> contextlib.AbstractContextManager:
@@ -115,6 +132,7 @@ def _execute(
     on_progress: Callable[[Progress], None] | None,
     save_models: bool,
     keep: str | None,
+    log: TensorBoardLog | None = None,
 ) -> list[CellOutcome]:
     writer = StoreWriter.open(plan.out)
     try:
@@ -137,7 +155,7 @@ def _execute(
             )
             for c in plan.to_run
         ]
-        recorder = RunRecorder(writer, plan.to_run)
+        recorder = RunRecorder(writer, plan.to_run, log=log)
         return _record(recorder, executor, jobs, workers, on_progress)
     finally:
         writer.close()

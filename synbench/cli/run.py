@@ -167,6 +167,14 @@ def run(
     ),
     executor: str = typer.Option("local", "--executor", help="Where cells run: local, ray, ..."),
     force: bool = typer.Option(False, "--force", help="Recompute cells that are already finished."),
+    tensorboard: bool = typer.Option(
+        False,
+        "--tensorboard",
+        help="Write TensorBoard event files, one run per cell (default <out>/tensorboard).",
+    ),
+    log_dir: Path = typer.Option(
+        None, "--log-dir", help="Where --tensorboard writes (implies --tensorboard)."
+    ),
     report_format: str = typer.Option("rich", "--format", help="Leaderboard format at the end."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no leaderboard."),
 ) -> None:
@@ -203,6 +211,7 @@ def run(
             plugins=plugins,
             on_progress=on_progress,
             keep_models=keep_models,
+            log_dir=log_dir or (plan.out / "tensorboard" if tensorboard else None),
         )
 
     run_with_progress(plan, go, console, quiet, report_format, what="training")

@@ -1,0 +1,80 @@
+"""TensorBoard event files of a run, written by the driver from the cells' messages.
+
+``synbench run --tensorboard`` (or ``execute(..., log_dir=…)``) gives each cell a run directory
+``<log dir>/<cell id>/`` whose event file holds, at x = the checkpoint's env steps, every per-checkpoint
+metric (``metrics/<name>``: the same numbers the store holds), the checkpoint's evaluation time
+(``time/eval_seconds``) and the cell's env steps per second of wall time since its previous checkpoint
+(``time/env_steps_per_s``, training and evaluation together). The events are written where the store is
+written, by the driver, from the messages every executor brings back (a pool worker's, a Ray node's), so
+nothing assumes storage shared with the workers; their wall time is when the driver received the
+checkpoint. ``tensorboard --logdir <log dir>`` shows them, one run per cell, and W&B's TensorBoard sync
+(``wandb.tensorboard.patch``, or ``wandb sync --sync-tensorboard``) ingests them.
+
+The files are written with TensorBoard's own event writer (the ``tensorboard`` package, which rsl-rl
+already requires), so any TensorBoard, tbparse or ``EventAccumulator`` reads them.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from synbench.cell import Cell
+from synbench.store import CheckpointRecord
+
+
+class TensorBoardLog:
+    """One event file per cell under ``root``; :meth:`checkpoint` per evaluated checkpoint.
+
+    Args:
+        root: the log directory (created when the first cell logs).
+        clock: wall-clock seconds (for the events' wall time and env steps per second).
+    """
+
+    def __init__(self, root: Path, clock=time.time) -> None:
+        self.root, self.clock = Path(root), clock
+        self._writers: dict[str, Any] = {}
+        self._last: dict[str, tuple[int, float]] = {}
+
+    def start(self, cell: Cell) -> None:
+        """A cell (re)started: its previous attempt's timing is forgotten."""
+        self._last[cell.id] = (0, self.clock())
+
+    def checkpoint(self, cell: Cell, record: CheckpointRecord) -> None:
+        """Write the checkpoint's scalars at x = its env steps."""
+        now = self.clock()
+        scalars = {f"metrics/{name}": value for name, value in sorted(record.metrics.items())}
+        scalars["time/eval_seconds"] = record.eval_seconds
+        last_step, last_time = self._last.get(cell.id, (0, now))
+        if now > last_time and record.step > last_step:
+            scalars["time/env_steps_per_s"] = (record.step - last_step) / (now - last_time)
+        self._last[cell.id] = (record.step, now)
+        writer = self._writer(cell.id)
+        for tag, value in scalars.items():
+            if value is not None and math.isfinite(float(value)):
+                writer.add_event(_scalar_event(tag, float(value), record.step, now))
+        writer.flush()
+
+    def close(self) -> None:
+        """Flush and close every event file."""
+        for writer in self._writers.values():
+            writer.close()
+        self._writers.clear()
+
+    def _writer(self, cell_id: str) -> Any:
+        if cell_id not in self._writers:
+            from tensorboard.summary.writer.event_file_writer import EventFileWriter
+
+            directory = self.root / cell_id
+            directory.mkdir(parents=True, exist_ok=True)
+            self._writers[cell_id] = EventFileWriter(str(directory))
+        return self._writers[cell_id]
+
+
+def _scalar_event(tag: str, value: float, step: int, wall_time: float) -> Any:
+    from tensorboard.compat.proto import event_pb2, summary_pb2
+
+    summary = summary_pb2.Summary(value=[summary_pb2.Summary.Value(tag=tag, simple_value=value)])
+    return event_pb2.Event(wall_time=wall_time, step=int(step), summary=summary)

@@ -1,0 +1,35 @@
+"""TensorBoard event files of a --workers 2 run, read back with TensorBoard's own reader."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import REPO, run_cli
+
+
+def test_a_two_worker_run_writes_one_event_file_per_cell_with_every_checkpoint(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out = tmp_path / "arm"
+    suite = str(REPO / "suites" / "arm_pd.toml")
+    ran = run_cli("run", suite, "--profile", "smoke", "--seeds", "1", "--only", "label=Arm3D-7dof-circle",
+                  "--workers", "2", "--tensorboard", "--out", str(out), "-q")  # fmt: skip
+    assert ran.returncode == 0, ran.stderr
+    report = json.loads(run_cli("report", str(out), "--format", "json").stdout)
+    assert sorted(p.name for p in (out / "tensorboard").iterdir()) == sorted(c["id"] for c in report["cells"])
+    for cell in report["cells"]:
+        events = EventAccumulator(str(out / "tensorboard" / cell["id"]))
+        events.Reload()
+        tags = set(events.Tags()["scalars"])
+        stored = cell["checkpoints"]
+        assert {f"metrics/{m}" for m, v in stored[-1]["metrics"].items() if v is not None} <= tags
+        assert "time/eval_seconds" in tags
+        sa = events.Scalars("metrics/sa")
+        assert [e.step for e in sa] == [c["step"] for c in stored if c["metrics"]["sa"] is not None]
+        assert sa[-1].value == pytest.approx(stored[-1]["metrics"]["sa"], rel=1e-6)  # float32
+    if any(len(c["checkpoints"]) > 1 for c in report["cells"]):
+        trained = next(c for c in report["cells"] if len(c["checkpoints"]) > 1)
+        events = EventAccumulator(str(out / "tensorboard" / trained["id"]))
+        events.Reload()
+        assert len(events.Scalars("time/env_steps_per_s")) == len(trained["checkpoints"])
