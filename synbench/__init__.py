@@ -12,6 +12,7 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
     __version__ = "0+unknown"
 
+from synbench.aggregation import aggregate_report
 from synbench.algorithm_base import AlgorithmBase
 from synbench.api import (
     SIGNALS_KEY,
@@ -115,6 +116,7 @@ __all__ = [
     "Variability",
     "WindowSpec",
     "__version__",
+    "aggregate_report",
     "capabilities_of",
     "check_bool",
     "check_device",

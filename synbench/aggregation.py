@@ -25,6 +25,9 @@ from synbench.metrics import aggregates
 DEFAULT_METRICS = ("performance", "fsa", "sea")
 """The metrics ``synbench aggregate`` aggregates unless told others."""
 
+SAMPLE_EFFICIENCY_METRICS = ("performance", "sa")
+"""The per-checkpoint metrics whose IQM over training ``aggregate_report`` draws (sample efficiency)."""
+
 PROFILE_TAUS = np.linspace(0.0, 1.0, 21)
 """The thresholds of the performance profiles (normalised scores)."""
 
@@ -130,6 +133,61 @@ def aggregate(
     return out
 
 
+def sample_efficiency(
+    report: Mapping[str, Any],
+    metric: str,
+    reps: int = aggregates.DEFAULT_REPS,
+    seed: int = aggregates.DEFAULT_SEED,
+) -> dict[str, Any]:
+    """IQM of a per-checkpoint metric at each checkpoint across runs and tasks, with stratified intervals.
+
+    Each task's checkpoint values are min–max normalised over every algorithm's checkpoints of that task
+    (flipped where lower is better there). The x axis is env steps where every finished cell shares one
+    checkpoint schedule, else the fraction of each cell's training budget (``"x": "fraction"``).
+    """
+    definitions = {d["name"]: d for d in report.get("checkpoint_metrics", [])}
+    cells = [c for c in report["cells"] if c.get("status") == "done"]
+    schedules = {tuple(cp["step"] for cp in c["checkpoints"]) for c in cells}
+    by_steps = len(schedules) == 1
+    out: dict[str, Any] = {
+        "metric": metric,
+        "x": "env steps" if by_steps else "fraction",
+        "reps": reps,
+        "curves": {},
+    }
+    if not cells or metric not in definitions:
+        return out
+    definition = definitions[metric]
+    per: dict[str, dict[float, list[list[float]]]] = {}
+    tasks = list(dict.fromkeys(c["agent_label"] for c in cells))
+    for t, label in enumerate(tasks):
+        members = [c for c in cells if c["agent_label"] == label]
+        values = [cp["metrics"].get(metric) for c in members for cp in c["checkpoints"]]
+        finite = [float(v) for v in values if v is not None and np.isfinite(v)]
+        if not finite:
+            continue
+        low, high = min(finite), max(finite)
+        lower = _direction(definition, members[0].get("performance") or "distance") == "lower"
+        for c in members:
+            total = max(1, c["checkpoints"][-1]["step"]) if c["checkpoints"] else 1
+            for cp in c["checkpoints"]:
+                value = cp["metrics"].get(metric)
+                if value is None or not np.isfinite(value):
+                    continue
+                scaled = 0.5 if high == low else (float(value) - low) / (high - low)
+                x = float(cp["step"]) if by_steps else round(cp["step"] / total, 3)
+                grid = per.setdefault(c["algorithm"], {}).setdefault(x, [[] for _ in tasks])
+                grid[t].append(1.0 - scaled if lower else scaled)
+    for algorithm, points in per.items():
+        curve = []
+        for x in sorted(points):
+            runs = [np.asarray(v) for v in points[x] if v]
+            interval = aggregates.bootstrap(runs, aggregates.iqm, reps, seed=seed)
+            curve.append({"x": x, "value": interval.value, "low": interval.low, "high": interval.high})
+        out["curves"][algorithm] = curve
+    return out
+
+
 def aggregate_report(
     report: Mapping[str, Any],
     metrics: Sequence[str] = DEFAULT_METRICS,
@@ -138,9 +196,15 @@ def aggregate_report(
 ) -> dict[str, Any]:
     """:func:`aggregate` for each metric the report defines (the others named in ``unknown``)."""
     known = {d["name"] for d in report["metrics"]}
+    checkpoint_known = {d["name"] for d in report.get("checkpoint_metrics", [])}
     return {
         "schema": "synbench.aggregates",
         "schema_version": 1,
         "aggregates": [aggregate(report, m, reps, seed) for m in metrics if m in known],
+        "sample_efficiency": [
+            sample_efficiency(report, m, reps, seed)
+            for m in SAMPLE_EFFICIENCY_METRICS
+            if m in checkpoint_known
+        ],
         "unknown": [m for m in metrics if m not in known],
     }

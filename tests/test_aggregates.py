@@ -122,5 +122,7 @@ def test_synbench_aggregate_prints_the_aggregates_of_a_store(tmp_path):
     }
     table = run_cli("aggregate", str(out), "--reps", "200")
     assert table.returncode == 0 and "IQM" in table.stdout
+    markdown = run_cli("report", str(out), "--format", "md")
+    assert "## Aggregates across configurations" in markdown.stdout  # two algorithms: the reports show them
     wrong = run_cli("aggregate", str(out), "--metric", "nope")
     assert wrong.returncode == 2 and "--metric nope: not a run-level metric" in wrong.stderr

@@ -14,6 +14,14 @@ from html import escape
 from pathlib import Path
 from typing import Any, TextIO
 
+from synbench_reports.aggregate_views import HEADERS as AGGREGATE_HEADERS
+from synbench_reports.aggregate_views import (
+    aggregate_rows,
+    caption,
+    profile_figure,
+    report_aggregates,
+    sample_efficiency_figure,
+)
 from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
     ADJUSTED_IN_BRACKETS,
@@ -86,6 +94,29 @@ def _synergy_html(report: Mapping[str, Any], label: str) -> list[str]:
     return out
 
 
+def _aggregate_html(result: Mapping[str, Any] | None) -> list[str]:
+    """The aggregates' table and figures (sample efficiency, profiles), or nothing for one algorithm."""
+    if result is None or not any(b["algorithms"] for b in result["aggregates"]):
+        return []
+    out = [f'<p class="notes">{escape(caption(result))}</p>', "<table><tr>"]
+    out.extend(f"<th>{escape(h)}</th>" for h in AGGREGATE_HEADERS)
+    out.append("</tr>")
+    out.extend(
+        "<tr>" + "".join(f"<td>{escape(c)}</td>" for c in row) + "</tr>" for row in aggregate_rows(result)
+    )
+    out.append("</table>")
+    for fig, text in (
+        (sample_efficiency_figure(result), "sample efficiency: IQM over training with 95 % bands"),
+        (profile_figure(result), "performance profiles with 95 % bands"),
+    ):
+        if fig is not None:
+            out.append(
+                f'<figure><img alt="{escape(text)}" src="data:image/png;base64,{_png(fig)}">'
+                f"<figcaption>{escape(text)}</figcaption></figure>"
+            )
+    return out
+
+
 def _study_table(study: Mapping[str, Any]) -> list[str]:
     out = ["<table><thead><tr>"]
     out.extend(f"<th>{escape(header)}</th>" for header in study_headers(study))
@@ -119,6 +150,8 @@ def render_html(report: Mapping[str, Any], store_root: Path | None = None) -> st
         )
     studies = list(report.get("studies", []))
     across = figures.pop(None, [])
+    aggregated = report_aggregates(report)
+    across = _aggregate_html(aggregated) + across
     contents = [("summary", "Summary")]
     contents += [(f"study-{i}", str(study["title"])) for i, study in enumerate(studies, 1)]
     if across:

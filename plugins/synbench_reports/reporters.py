@@ -6,6 +6,8 @@ import json
 from collections.abc import Mapping
 from typing import Any, TextIO
 
+from synbench_reports.aggregate_views import HEADERS as AGGREGATE_HEADERS
+from synbench_reports.aggregate_views import aggregate_rows, caption, report_aggregates
 from synbench_reports.escaping import csv_cell, markdown, one_line, terminal
 from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
@@ -208,7 +210,21 @@ class MarkdownReporter:
             notes = table_notes(report, table)
             if notes:
                 stream.write("\n" + "\n".join(f"- {markdown(n)}" for n in notes) + "\n")
+        _aggregate_markdown(report, stream)
         _synergy_markdown(report, stream)
+
+
+def _aggregate_markdown(report: Mapping[str, Any], stream: TextIO) -> None:
+    """The aggregates across configurations, where the report has two algorithms or more."""
+    result = report_aggregates(report)
+    if result is None or not any(b["algorithms"] for b in result["aggregates"]):
+        return
+    stream.write("\n## Aggregates across configurations\n\n" + markdown(caption(result)) + "\n\n")
+    stream.write(
+        "| " + " | ".join(AGGREGATE_HEADERS) + " |\n|" + "|".join(["---"] * len(AGGREGATE_HEADERS)) + "|\n"
+    )
+    for row in aggregate_rows(result):
+        stream.write("| " + " | ".join(markdown(c) for c in row) + " |\n")
 
 
 def _synergy_markdown(report: Mapping[str, Any], stream: TextIO) -> None:

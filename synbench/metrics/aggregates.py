@@ -26,7 +26,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import trim_mean
 
 Scores = Sequence[np.ndarray]
 """One 1-D array of run scores per task."""
@@ -51,6 +50,8 @@ def clean(scores: Scores) -> tuple[list[np.ndarray], int]:
 
 def iqm(scores: Scores) -> float:
     """Interquartile mean of all runs' scores, pooled over tasks."""
+    from scipy.stats import trim_mean  # here: scipy.stats is slow to import, and synbench imports this module
+
     pooled = np.concatenate([np.asarray(t, dtype=float) for t in scores])
     return float(trim_mean(pooled, 0.25))
 
