@@ -65,11 +65,11 @@ class Evaluation:
         if step != self.last_step:
             return
         from synbench.cells import evaluation_settings
+        from synbench.checkpoint_context import CheckpointContext
+        from synbench.checkpoint_context import measure as measure_metric
         from synbench.collector import RolloutCollector
         from synbench.plugins import load_plugins
         from synbench.suite import Evaluation as EvaluationSpec
-        from synbench.checkpoint_context import CheckpointContext
-        from synbench.checkpoint_context import measure as measure_metric
 
         plugins = load_plugins()
         agent = plugins.agents.get(self.agent_name)
