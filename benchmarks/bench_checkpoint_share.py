@@ -41,6 +41,7 @@ import synbench.cell_runner
 import synbench.checkpoint_context
 from synbench.cell_runner import CellRunner
 from synbench.cells import Cell, Schedule, expand_cells
+from synbench.checkpoint_context import measure as measure_metric
 from synbench.collector import RolloutCollector
 from synbench.planning import Plan
 from synbench.plugins import create_plugin_manager
@@ -77,10 +78,11 @@ def _adding(totals: dict[str, float], key: str) -> Callable[[Any], Any]:
 
 
 class _TimedMetric:
-    """A metric whose ``compute`` adds its seconds to ``totals["metrics"]``."""
+    """A metric whose ``measure`` adds its seconds to ``totals["metrics"]`` (either metric contract)."""
 
     def __init__(self, metric: Any, totals: dict[str, float]) -> None:
-        self.metric, self.name, self.compute = metric, metric.name, _adding(totals, "metrics")(metric.compute)
+        self.metric, self.name = metric, metric.name
+        self.measure = _adding(totals, "metrics")(lambda context: measure_metric(metric, context))
 
 
 class Phases:
@@ -121,7 +123,6 @@ class Phases:
             (CellRunner, "on_checkpoint", self._on_checkpoint),
             (RolloutCollector, "collect", _adding(self.current, "rollouts")),
             (synbench.checkpoint_context, "analyse_synergy", _adding(self.current, "metrics")),
-            (synbench.cell_runner, "measure", _adding(self.current, "metrics")),
             (synbench.cell_runner, "run_level_values", _adding(self.once, "metrics")),
             (StoreWriter, "add_checkpoint", _adding(self.written, "storage")),
             (StoreWriter, "finish_cell", _adding(self.once, "storage")),
