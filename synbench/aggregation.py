@@ -118,14 +118,15 @@ def aggregate(
         return out
     scores = _normalised(raw, directions)
     for algorithm, runs in scores.items():
+        intervals, profiled = aggregates.bootstrap_all(
+            runs, aggregates.AGGREGATES, reps, seed=seed, taus=PROFILE_TAUS
+        )
         out["algorithms"][algorithm] = {
             "runs": int(sum(r.size for r in runs)),
-            **{
-                name: _interval(aggregates.bootstrap(runs, statistic, reps, seed=seed))
-                for name, statistic in aggregates.AGGREGATES.items()
-            },
+            **{name: _interval(interval) for name, interval in intervals.items()},
         }
-        profile, low, high = aggregates.performance_profile(runs, PROFILE_TAUS, reps, seed=seed)
+        assert profiled is not None
+        profile, low, high = profiled
         out["profile"][algorithm] = {"profile": profile.tolist(), "low": low.tolist(), "high": high.tolist()}
     for x, y in itertools.permutations(scores, 2):
         interval = aggregates.improvement_interval(scores[x], scores[y], reps, seed=seed)

@@ -51,7 +51,8 @@ class SynergySet:
         nmf: (k, 2J) NMF synergies over the split channels (unit rows; channel 2j is joint j's positive
             part, 2j + 1 its negative part), at k = ``nmf_count`` (the largest k tried where none reaches).
         nmf_activations: (N, k) their activations (float32), N = R·L samples, rollout-major.
-        nmf_vaf: (k,) VAF of the NMF fits of 1..k synergies.
+        nmf_vaf: (k,) VAF of the NMF fits of 1..k synergies (NaN for the k below which even the truncated
+            SVD of the split channels cannot reach the threshold: those are not fitted).
         nmf_count: the fewest NMF synergies reaching ``threshold``, or ``None``.
     """
 
@@ -121,9 +122,12 @@ def decompose(
     from sklearn.decomposition import NMF
     from sklearn.exceptions import ConvergenceWarning
 
-    vafs: list[float] = []
+    # no rank-k factorisation reconstructs better than the truncated SVD (Eckart–Young), so no NMF of
+    # fewer synergies than the SVD needs can reach the threshold: those fits are skipped (VAF NaN)
+    first = synergies.count_at(synergies.uncentred_vaf(channels), threshold) or channels.shape[1]
+    vafs: list[float] = [float("nan")] * (first - 1)
     fit = (np.zeros((1, channels.shape[1])), np.zeros((channels.shape[0], 1)))
-    for k in range(1, channels.shape[1] + 1):
+    for k in range(first, channels.shape[1] + 1):
         model = NMF(n_components=k, init="nndsvda", max_iter=NMF_MAX_ITER, random_state=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)

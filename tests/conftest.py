@@ -200,3 +200,23 @@ def report_json(out: Path, *extra: str) -> dict:
     result = run_cli("report", str(out), "--format", "json", *extra)
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout)
+
+
+ARM_PD_SMOKE_GROUP = "arm-pd-smoke-store"
+"""The xdist group of the tests that read :func:`arm_pd_smoke_store` (one worker builds it once)."""
+
+
+@pytest.fixture(scope="session")
+def arm_pd_smoke_store(tmp_path_factory) -> Path:
+    """A real store: arm_pd's smoke profile, PD and SAC on Arm3D 3-DOF line and 7-DOF circle, 2 seeds.
+
+    Run once per session as a user would (``--workers 2 --tensorboard``), so the tests of the exports, the
+    aggregates and the TensorBoard files read one real run. Mark its users with
+    ``pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)``.
+    """
+    out = tmp_path_factory.mktemp("arm-pd-smoke") / "arm"
+    only = "label=Arm3D-3dof-line,Arm3D-7dof-circle"
+    ran = run_cli("run", str(REPO / "suites" / "arm_pd.toml"), "--profile", "smoke", "--seeds", "2", "--only",
+                  only, "--workers", "2", "--tensorboard", "--out", str(out), "-q")  # fmt: skip
+    assert ran.returncode == 0, ran.stderr
+    return out

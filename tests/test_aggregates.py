@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import ARM_PD_SMOKE_GROUP, run_cli
 from scipy import stats
 
 from synbench.aggregation import aggregate, aggregate_report
@@ -106,13 +107,9 @@ def test_a_report_is_aggregated_per_task_with_directions_and_missing_runs_counte
     assert aggregate_report(_report(), ("nope",), reps=100)["unknown"] == ["nope"]
 
 
-def test_synbench_aggregate_prints_the_aggregates_of_a_store(tmp_path):
-    from conftest import REPO, run_cli
-
-    out = tmp_path / "arm"
-    suite, only = str(REPO / "suites" / "arm_pd.toml"), "label=Arm3D-3dof-line,Arm3D-7dof-circle"
-    ran = run_cli("run", suite, "--profile", "smoke", "--seeds", "1", "--only", only, "--out", str(out), "-q")
-    assert ran.returncode == 0, ran.stderr
+@pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
+def test_synbench_aggregate_prints_the_aggregates_of_a_store(arm_pd_smoke_store):
+    out = arm_pd_smoke_store
     shown = run_cli("aggregate", str(out), "--metric", "performance", "--reps", "200", "--format", "json")
     assert shown.returncode == 0, shown.stderr
     (block,) = json.loads(shown.stdout)["aggregates"]
@@ -126,3 +123,21 @@ def test_synbench_aggregate_prints_the_aggregates_of_a_store(tmp_path):
     assert "## Aggregates across configurations" in markdown.stdout  # two algorithms: the reports show them
     wrong = run_cli("aggregate", str(out), "--metric", "nope")
     assert wrong.returncode == 2 and "--metric nope: not a run-level metric" in wrong.stderr
+
+
+def test_every_aggregate_on_the_same_resamples_equals_each_bootstrapped_alone():
+    tasks = [np.array([0.1, 0.9, 0.5, 0.7]), np.array([0.3, 0.4])]
+    together, profile = aggregates.bootstrap_all(
+        tasks, aggregates.AGGREGATES, reps=300, seed=5, taus=np.array([0.5])
+    )
+    for name, statistic in aggregates.AGGREGATES.items():
+        assert together[name] == aggregates.bootstrap(tasks, statistic, reps=300, seed=5)
+    assert profile[0] == pytest.approx(aggregates.performance_profile(tasks, np.array([0.5]), 300, seed=5)[0])
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5, 7, 8, 13])
+def test_the_iqm_is_scipys_trimmed_mean_at_every_size(n):
+    values = np.random.default_rng(n).normal(size=n)
+    assert aggregates.iqm([values[: n // 2], values[n // 2 :]]) == pytest.approx(
+        stats.trim_mean(values, 0.25)
+    )

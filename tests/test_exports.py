@@ -7,17 +7,15 @@ import json
 import re
 
 import pytest
-from conftest import REPO, run_cli
+from conftest import ARM_PD_SMOKE_GROUP, REPO, run_cli
 from synbench_reports.exports import TIDY_COLUMNS, RliableReporter, TidyReporter
 
+pytestmark = pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)  # one worker builds the store once
 
-@pytest.fixture(scope="module")
-def store(tmp_path_factory):
-    out = tmp_path_factory.mktemp("exports") / "arm"
-    suite, only = str(REPO / "suites" / "arm_pd.toml"), "label=Arm3D-3dof-line,Arm3D-7dof-circle"
-    ran = run_cli("run", suite, "--profile", "smoke", "--seeds", "2", "--only", only, "--out", str(out), "-q")
-    assert ran.returncode == 0, ran.stderr
-    return out
+
+@pytest.fixture
+def store(arm_pd_smoke_store):
+    return arm_pd_smoke_store
 
 
 def test_the_tidy_table_holds_every_checkpoint_and_run_value_once(store, tmp_path):

@@ -312,7 +312,12 @@ def test_importing_synbench_and_its_cli_loads_no_heavy_library() -> None:
     import subprocess
     import sys
 
-    heavy = ("scipy.stats", "torch", "stable_baselines3", "ray", "jax", "matplotlib")
-    code = f"import sys, synbench, synbench.cli; print([m for m in {heavy!r} if m in sys.modules])"
+    heavy = ("scipy.stats", "scipy.optimize", "scipy.linalg", "sklearn", "pandas", "torch", "stable_baselines3",
+             "ray", "jax", "matplotlib")  # fmt: skip
+    # the plugins too: every command loads them (scipy.optimize and matplotlib at import added 0.3 s a call)
+    code = (
+        "import sys, synbench, synbench.cli; from synbench.plugins import create_plugin_manager; "
+        f"create_plugin_manager(); print([m for m in {heavy!r} if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout

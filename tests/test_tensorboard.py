@@ -5,17 +5,15 @@ from __future__ import annotations
 import json
 
 import pytest
-from conftest import REPO, run_cli
+from conftest import ARM_PD_SMOKE_GROUP, run_cli
 
 
-def test_a_two_worker_run_writes_one_event_file_per_cell_with_every_checkpoint(tmp_path):
+@pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
+def test_a_two_worker_run_writes_one_event_file_per_cell_with_every_checkpoint(arm_pd_smoke_store):
+    """The shared store was run with --workers 2 --tensorboard."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    out = tmp_path / "arm"
-    suite = str(REPO / "suites" / "arm_pd.toml")
-    ran = run_cli("run", suite, "--profile", "smoke", "--seeds", "1", "--only", "label=Arm3D-7dof-circle",
-                  "--workers", "2", "--tensorboard", "--out", str(out), "-q")  # fmt: skip
-    assert ran.returncode == 0, ran.stderr
+    out = arm_pd_smoke_store
     report = json.loads(run_cli("report", str(out), "--format", "json").stdout)
     assert sorted(p.name for p in (out / "tensorboard").iterdir()) == sorted(c["id"] for c in report["cells"])
     for cell in report["cells"]:

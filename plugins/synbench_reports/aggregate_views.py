@@ -8,12 +8,12 @@ at least two algorithms (a probability of improvement needs a pair), with :data:
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
-
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING, Any
 
 from synbench import aggregate_report
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
 
 REPORT_REPS = 1000
 """Bootstrap resamples of the reports' aggregates."""
@@ -59,6 +59,9 @@ def caption(result: Mapping[str, Any]) -> str:
 
 def sample_efficiency_figure(result: Mapping[str, Any]) -> Figure | None:
     """IQM over training with its band, one panel per per-checkpoint metric."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     curves = [s for s in result.get("sample_efficiency", []) if s["curves"]]
     if not curves:
         return None
@@ -82,6 +85,9 @@ def sample_efficiency_figure(result: Mapping[str, Any]) -> Figure | None:
 
 def profile_figure(result: Mapping[str, Any]) -> Figure | None:
     """Performance profiles (fraction of runs above τ) with bands, one panel per metric."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     blocks = [b for b in result["aggregates"] if b["algorithms"]]
     if not blocks:
         return None

@@ -7,8 +7,8 @@ against independent computations (scipy's trimmed mean and Mann–Whitney U):
 
 - a **score set** is one array of runs per task (``list`` of 1-D arrays: tasks may have different numbers of
   finished runs; NaN entries, failed or not-applicable runs, are dropped and counted);
-- **IQM** = the mean of the middle 50 % of all runs' scores pooled over tasks
-  (``scipy.stats.trim_mean(·, 0.25)``); **mean** over all runs; **median** of the per-task means;
+- **IQM** = the mean of the middle 50 % of all runs' scores pooled over tasks (as
+  ``scipy.stats.trim_mean(·, 0.25)``); **mean** over all runs; **median** of the per-task means;
   **optimality gap** = γ − mean(min(score, γ)), γ = 1 on normalised scores (lower is better);
 - **stratified bootstrap**: each resample draws, for every task independently, as many runs as that task
   has, with replacement, from that task's runs (rliable's ``StratifiedBootstrap``; with one task it is the
@@ -49,11 +49,14 @@ def clean(scores: Scores) -> tuple[list[np.ndarray], int]:
 
 
 def iqm(scores: Scores) -> float:
-    """Interquartile mean of all runs' scores, pooled over tasks."""
-    from scipy.stats import trim_mean  # here: scipy.stats is slow to import, and synbench imports this module
+    """Interquartile mean of all runs' scores, pooled over tasks.
 
-    pooled = np.concatenate([np.asarray(t, dtype=float) for t in scores])
-    return float(trim_mean(pooled, 0.25))
+    ``scipy.stats.trim_mean(pooled, 0.25)``, written out (its argument checks cost ten times the mean in a
+    bootstrap loop): the mean of the sorted scores without the ⌊n/4⌋ lowest and the ⌊n/4⌋ highest.
+    """
+    pooled = np.sort(np.concatenate([np.asarray(t, dtype=float) for t in scores]))
+    cut = int(0.25 * pooled.size)
+    return float(np.mean(pooled[cut : pooled.size - cut]))
 
 
 def mean(scores: Scores) -> float:
@@ -123,6 +126,44 @@ def bootstrap(
     tail = 100.0 * (1.0 - level) / 2.0
     low, high = np.percentile(values, [tail, 100.0 - tail])
     return Interval(statistic(scores), float(low), float(high), level, reps)
+
+
+def bootstrap_all(
+    scores: Scores,
+    statistics: dict[str, Callable[[Scores], float]],
+    reps: int = DEFAULT_REPS,
+    level: float = 0.95,
+    seed: int = DEFAULT_SEED,
+    taus: np.ndarray | None = None,
+) -> tuple[dict[str, Interval], tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """Every statistic of ``statistics`` (and the profile at ``taus``) on the same stratified resamples.
+
+    As rliable does (its ``get_interval_estimates`` takes one function returning every aggregate): one
+    resampling per replicate, so the intervals of the aggregates are computed alike and at a quarter of the
+    cost. With one statistic the result equals :func:`bootstrap`'s (the same draws).
+    """
+    scores = [np.asarray(t, dtype=float) for t in scores]
+    if not scores or any(t.size == 0 for t in scores):
+        raise ValueError("every task needs at least one run to bootstrap")
+    rng = np.random.default_rng(seed)
+    values = {name: np.empty(reps) for name in statistics}
+    curves = None if taus is None else np.empty((reps, len(taus)))
+    for rep in range(reps):
+        resample = _resample(scores, rng)
+        for name, statistic in statistics.items():
+            values[name][rep] = statistic(resample)
+        if curves is not None:
+            curves[rep] = score_distribution(resample, taus)
+    tail = 100.0 * (1.0 - level) / 2.0
+    intervals = {}
+    for name, statistic in statistics.items():
+        low, high = np.percentile(values[name], [tail, 100.0 - tail])
+        intervals[name] = Interval(statistic(scores), float(low), float(high), level, reps)
+    profile = None
+    if curves is not None:
+        low, high = np.percentile(curves, [tail, 100.0 - tail], axis=0)
+        profile = (score_distribution(scores, taus), low, high)
+    return intervals, profile
 
 
 def probability_of_improvement(x: Scores, y: Scores) -> float:

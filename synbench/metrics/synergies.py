@@ -29,8 +29,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import subspace_angles
-from scipy.optimize import linear_sum_assignment
 
 DEFAULT_VAF = 0.9
 """The VAF threshold of the synergy count (90 % of the variance reconstructed)."""
@@ -98,6 +96,18 @@ def split_signed(X: np.ndarray) -> np.ndarray:
     return out
 
 
+def uncentred_vaf(X: np.ndarray) -> np.ndarray:
+    """The VAF of the best rank-k approximation of ``X`` (N, D), uncentred, for k = 1..min(N, D).
+
+    The truncated SVD's (Eckart–Young): an upper bound of every rank-k factorisation's VAF, NMF's included.
+    """
+    s = np.linalg.svd(np.asarray(X, dtype=float), compute_uv=False)
+    total = float(np.sum(s**2))
+    if total <= 0.0:
+        raise ValueError("X is all zero: there is nothing to reconstruct")
+    return np.minimum(np.cumsum(s**2) / total, 1.0)
+
+
 def nmf_vaf(X: np.ndarray, activations: np.ndarray, synergies: np.ndarray) -> float:
     """Uncentred VAF of the reconstruction ``activations @ synergies`` of ``X``: 1 − ‖X − HW‖² / ‖X‖².
 
@@ -135,6 +145,8 @@ def matched_similarity(a: np.ndarray, b: np.ndarray, signed: bool = True) -> Mat
     ``min(k_a, k_b)`` pairs maximise the summed cosine (its absolute value where ``signed``: a PCA
     direction has no sign); the rows are compared as unit vectors.
     """
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize is slow to import
+
     a, b = unit_rows(a), unit_rows(b)
     if a.shape[1] != b.shape[1]:
         raise ValueError(f"synergies of {a.shape[1]} and {b.shape[1]} dimensions cannot be compared")
@@ -151,6 +163,8 @@ def principal_angles(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
     ``min(k_a, k_b)`` angles; 0 where the subspaces share a direction, 90 where orthogonal.
     """
+    from scipy.linalg import subspace_angles  # here: scipy.linalg is slow to import
+
     a, b = np.atleast_2d(a), np.atleast_2d(b)
     return np.sort(np.degrees(subspace_angles(a.T, b.T)))
 
