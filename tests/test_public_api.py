@@ -312,8 +312,8 @@ def test_importing_synbench_and_its_cli_loads_no_heavy_library() -> None:
     import subprocess
     import sys
 
-    heavy = ("scipy.stats", "scipy.optimize", "scipy.linalg", "sklearn", "pandas", "torch", "stable_baselines3",
-             "ray", "jax", "matplotlib")  # fmt: skip
+    heavy = ("scipy.stats", "scipy.optimize", "scipy.linalg", "sklearn", "pandas", "torch")
+    heavy += ("stable_baselines3", "ray", "jax", "matplotlib")
     # the plugins too: every command loads them (scipy.optimize and matplotlib at import added 0.3 s a call)
     code = (
         "import sys, synbench, synbench.cli; from synbench.plugins import create_plugin_manager; "
