@@ -64,6 +64,10 @@ class Registry(Generic[T]):
         except KeyError:
             raise unknown_name(self.kind, name, self._entries) from None
 
+    def __getitem__(self, name: str) -> T:
+        """``registry[name]``: the same as :meth:`get` (an unknown name raises ``UnknownNameError``)."""
+        return self.get(name)
+
     def plugin_of(self, name: str) -> str:
         """The plugin that registered ``name``."""
         return self._entries[name].plugin

@@ -122,3 +122,15 @@ def test_fake_agent_passes_the_signal_check():
     from synbench.testing import check_agent_signals
 
     check_agent_signals(FakeAgent(), {"joints": 4})
+
+
+def test_a_registry_is_indexed_by_name_as_get_is():
+    from synbench.errors import UnknownNameError
+    from synbench.testing import FakeAgent, FakeEnv
+
+    plugins = create_plugin_manager(load_entrypoints=False)
+    assert plugins.executors["local"] is plugins.executors.get("local")
+    with pytest.raises(UnknownNameError, match="Did you mean 'local'"):
+        plugins.executors["locale"]
+    env = FakeAgent().make_env({})
+    assert isinstance(env, FakeEnv) and env.unwrapped is env  # shaped like a real (unwrapped) env

@@ -57,6 +57,11 @@ class FakeEnv:
         self.t = 0
         self.q = np.zeros(joints)
 
+    @property
+    def unwrapped(self) -> FakeEnv:
+        """The env itself, as a Gymnasium env without wrappers gives it (``env.unwrapped``)."""
+        return self
+
     def _obs(self) -> np.ndarray:
         phase = self.omega * self.t * self.dt
         return np.concatenate([[np.sin(phase), np.cos(phase)], self.q])
