@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any
 
 from synbench import aggregate_report
+from synbench_reports.escaping import mathtext_literal
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -72,7 +73,7 @@ def sample_efficiency_figure(result: Mapping[str, Any]) -> Figure | None:
         for algorithm, points in block["curves"].items():
             xs = [p["x"] for p in points]
             (line,) = ax.plot(xs, [p["value"] for p in points], marker="o", ms=3,
-                              label=str(algorithm).replace("$", r"\$"))  # fmt: skip
+                              label=mathtext_literal(algorithm))  # fmt: skip
             ax.fill_between(xs, [p["low"] for p in points], [p["high"] for p in points],
                             color=line.get_color(), alpha=0.2)  # fmt: skip
         ax.set_xlabel(block["x"])
@@ -98,7 +99,7 @@ def profile_figure(result: Mapping[str, Any]) -> Figure | None:
         taus = block["profile"]["taus"]
         for algorithm in block["algorithms"]:
             curve = block["profile"][algorithm]
-            (line,) = ax.plot(taus, curve["profile"], label=str(algorithm).replace("$", r"\$"))
+            (line,) = ax.plot(taus, curve["profile"], label=mathtext_literal(algorithm))
             ax.fill_between(taus, curve["low"], curve["high"], color=line.get_color(), alpha=0.2)
         ax.set_xlabel(f"normalised {block['metric']} τ")
         ax.set_ylabel("fraction of runs > τ")

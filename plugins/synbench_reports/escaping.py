@@ -48,3 +48,12 @@ def csv_cell(value: Any) -> str:
     """For a CSV text cell: no control characters, and a leading ``= + - @`` made inert with a quote."""
     text = plain(value)
     return "'" + text if text.startswith(_FORMULA_START) else text
+
+
+def mathtext_literal(value: Any) -> str:
+    """``value`` as matplotlib draws it literally: ``$`` escaped, so a label's ``$…$`` is not mathtext.
+
+    Labels, sweep values and names in a report are the user's or a plugin's; unescaped, a pair of ``$``
+    turns them into math, and one that is not valid mathtext (``$^$``) stops the whole report.
+    """
+    return str(value).replace("$", r"\$")

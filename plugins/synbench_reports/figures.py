@@ -22,6 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from synbench import RolloutBatch, TrackedPoint, region
+from synbench_reports.escaping import mathtext_literal
 from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
 from synbench_reports.tables import adjusted_p
 
@@ -55,13 +56,7 @@ def _figure(width: float, height: float) -> Figure:
     return fig
 
 
-def _literal(text: Any) -> str:
-    """``text`` as matplotlib draws it literally: ``$`` escaped, so a label's ``$…$`` is not mathtext.
-
-    Labels, sweep values and names in a report are the user's or a plugin's; unescaped, a pair of ``$``
-    turns them into math, and one that is not valid mathtext (``$^$``) stops the whole report.
-    """
-    return str(text).replace("$", r"\$")
+_literal = mathtext_literal  # every figure label drawn literally (synbench_reports.escaping)
 
 
 def _fitted(fig: Figure, text: str, fontsize: float, share: float = 1.0) -> str:

@@ -14,11 +14,9 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from synbench_reports.escaping import mathtext_literal
+
 Report = Mapping[str, Any]
-
-
-def _literal(text: Any) -> str:
-    return str(text).replace("$", r"\$")
 
 
 def _section(report: Report, label: str) -> Mapping[str, Any] | None:
@@ -35,7 +33,7 @@ def synergy_heatmaps(report: Report, label: str) -> Figure | None:
     }
     if not found:
         return None
-    joints = [_literal(j) for j in section["joints"]]
+    joints = [mathtext_literal(j) for j in section["joints"]]
     columns = min(len(found), 3)
     fig = Figure(figsize=(3.2 * columns + 1.0, 0.35 * max(len(joints), 3) + 1.6), layout="constrained")
     FigureCanvasAgg(fig)
@@ -46,12 +44,14 @@ def synergy_heatmaps(report: Report, label: str) -> Figure | None:
         image = ax.imshow(weights, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
         ax.set_xticks(range(weights.shape[1]), [f"s{i + 1}" for i in range(weights.shape[1])])
         ax.set_yticks(range(len(joints)), joints, fontsize=7)
-        ax.set_title(f"{_literal(algorithm)}, seed {seed['seed']}: {weights.shape[1]} synergies", fontsize=9)
+        ax.set_title(
+            f"{mathtext_literal(algorithm)}, seed {seed['seed']}: {weights.shape[1]} synergies", fontsize=9
+        )
     for ax in axes[len(found) :]:
         ax.set_visible(False)
     if image is not None:
         fig.colorbar(image, ax=list(axes[: len(found)]), shrink=0.8, label="weight (unit PCA directions)")
-    fig.suptitle(f"{_literal(label)}: spatial synergies at the final checkpoint (PCA)", fontsize=10)
+    fig.suptitle(f"{mathtext_literal(label)}: spatial synergies at the final checkpoint (PCA)", fontsize=10)
     return fig
 
 
@@ -66,15 +66,17 @@ def synergy_over_training(report: Report, label: str) -> Figure | None:
     for algorithm, entry in section["algorithms"].items():
         steps = [p["step"] for p in entry["counts"] if p["pca"] is not None]
         counts.plot(steps, [p["pca"] for p in entry["counts"] if p["pca"] is not None], marker="o", ms=3,
-                    label=_literal(algorithm))  # fmt: skip
+                    label=mathtext_literal(algorithm))  # fmt: skip
         along = entry["along_training"]
         similar.plot([p["step"] for p in along], [p["similarity"] for p in along], marker="o", ms=3,
-                     label=_literal(algorithm))  # fmt: skip
+                     label=mathtext_literal(algorithm))  # fmt: skip
     counts.set_xlabel("env steps")
     counts.set_ylabel(f"PCA synergies ({section['threshold']:.0%} VAF)")
     similar.set_xlabel("env steps")
     similar.set_ylabel("similarity to the final set")
     similar.set_ylim(0, 1.05)
     counts.legend(fontsize=7)
-    fig.suptitle(f"{_literal(label)}: how many synergies, and when the final ones appear", fontsize=10)
+    fig.suptitle(
+        f"{mathtext_literal(label)}: how many synergies, and when the final ones appear", fontsize=10
+    )
     return fig
