@@ -33,7 +33,9 @@ PROFILE_TAUS = np.linspace(0.0, 1.0, 21)
 
 
 def _direction(definition: Mapping[str, Any], performance_kind: str) -> str:
-    return (definition.get("direction_by_task") or {}).get(performance_kind) or definition["direction"]
+    """The metric's direction on a task of ``performance_kind`` (``neither`` where a report states none)."""
+    by_task = definition.get("direction_by_task") or {}
+    return by_task.get(performance_kind) or definition.get("direction") or "neither"
 
 
 def task_scores(

@@ -261,6 +261,13 @@ class TrainContext:
             ``preferred_threads`` (default 1) capped at the cores per busy worker.
         device: ``"cpu"`` or a torch device string.
         on_checkpoint: the callback.
+        log_scalar: ``log_scalar(tag, value, step)`` records a training scalar (a loss, an entropy
+            coefficient; tags ``train/<name>`` by convention) at ``step`` env steps, for the run's
+            TensorBoard files (:mod:`synbench.training_log`); a no-op when the run does not log, so an
+            algorithm may call it unconditionally. The core itself logs the training env's episodic
+            return and length (``train/episode_return``, ``train/episode_length``) for every algorithm.
+        logging: whether ``log_scalar`` keeps anything (an algorithm may skip the work of gathering
+            scalars when it does not).
     """
 
     make_env: Callable[[], gymnasium.Env]
@@ -273,6 +280,8 @@ class TrainContext:
     num_threads: int
     on_checkpoint: CheckpointCallback
     device: str = "cpu"
+    log_scalar: Callable[[str, float, int], None] = field(default=lambda tag, value, step: None)
+    logging: bool = False
 
     def __post_init__(self) -> None:
         """Enforce the schedule guarantees (see :func:`checked_schedule`)."""

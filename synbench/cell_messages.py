@@ -43,12 +43,15 @@ class CheckpointDone:
         record: the checkpoint's rows (metrics finite or ``None``: :meth:`CheckpointRecord.as_stored`).
         files: store-relative path (``cells/<cell id>/rollouts/<step>.npz``, ``cells/<cell id>/models/
             <step>.zip``) → the file's bytes.
+        training: the training's scalars logged since the previous checkpoint, ``(tag, env step,
+            value)`` in the order logged (:mod:`synbench.training_log`); empty unless the run logs.
     """
 
     cell_id: str
     attempt: str
     record: CheckpointRecord
     files: Mapping[str, bytes] = field(default_factory=dict)
+    training: tuple[tuple[str, int, float], ...] = ()
 
     @property
     def file_bytes(self) -> int:

@@ -35,6 +35,7 @@ from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
 from synbench.store import CheckpointRecord, cell_file
 from synbench.synergy_extraction import SYNERGY_COUNTS, synergy_file_bytes
+from synbench.training_log import TrainingLog
 
 SYNERGY_COUNT_NAMES = frozenset(metric.name for metric in SYNERGY_COUNTS)
 """A run that computes a synergy count also stores the checkpoint's synergy set (``synergies/<step>.npz``)."""
@@ -56,6 +57,8 @@ class CellJob:
         keep_models: which checkpoints' model files are stored: ``"all"``, ``"last"`` (only the final
             checkpoint of the cell's schedule, decided when ``on_checkpoint`` is called, the only time a
             policy may be saved) or ``"none"``.
+        log_training: gather the training's scalars (:mod:`synbench.training_log`) and send them with
+            each checkpoint (``synbench run --tensorboard``); off, the training env is left untouched.
     """
 
     cell: Cell
@@ -64,6 +67,7 @@ class CellJob:
     save_models: bool = True
     plugins: PluginSelection = field(default_factory=PluginSelection)
     keep_models: str = "all"
+    log_training: bool = False
 
     def keeps_model(self, step: int) -> bool:
         """Whether the checkpoint at ``step`` env steps stores its model file."""
@@ -133,6 +137,9 @@ class CellRunner:
         self.eval_seconds = 0.0
         self.steps_seen: list[int] = []
         self.records: list[CheckpointRecord] = []
+        self.training_log = TrainingLog() if job.log_training else None
+        self.trained_since: float | None = None
+        """When training last resumed (its start, or the end of the previous checkpoint's evaluation)."""
 
     def run(self) -> CellFinished:
         """Train, evaluating at each checkpoint; return the run-level metrics (``seconds`` left 0)."""
@@ -151,8 +158,13 @@ class CellRunner:
         )
         workdir = self.scratch / "work"
         workdir.mkdir(parents=True, exist_ok=True)
+
+        def make_env():  # a training env (unseeded)
+            return self.agent.make_env(cell.agent_params)
+
+        log = self.training_log
         context = TrainContext(
-            make_env=lambda: self.agent.make_env(cell.agent_params),
+            make_env=make_env if log is None else log.counting(make_env),
             agent=self.info,
             total_steps=cell.schedule.total_steps,
             checkpoints=cell.schedule.checkpoints,
@@ -162,8 +174,10 @@ class CellRunner:
             num_threads=self.job.num_threads,
             on_checkpoint=self.on_checkpoint,
             device=cell.device,
+            **({} if log is None else {"log_scalar": log.log_scalar, "logging": True}),
         )
         started = time.perf_counter()
+        self.trained_since = None if cell.evaluated is not None else started
         try:
             if cell.evaluated is not None and not cell.evaluated.get("controller"):
                 self.evaluate_model_files(cell.evaluated["checkpoints"])
@@ -208,8 +222,14 @@ class CellRunner:
             self.on_checkpoint(int(checkpoint["step"]), policy)
 
     def on_checkpoint(self, step: int, policy: Policy) -> None:
-        """Collect rollouts, compute every metric and emit the checkpoint with its files."""
+        """Collect rollouts, compute every metric and emit the checkpoint with its files.
+
+        The checkpoint's ``train_seconds`` is the wall time from the end of the previous checkpoint's
+        evaluation (or the start of training) to this call; ``None`` for model files evaluated by
+        ``synbench evaluate``, which trained elsewhere.
+        """
         started = time.perf_counter()
+        train_seconds = None if self.trained_since is None else started - self.trained_since
         self.steps_seen.append(int(step))
         batch = self.collector.collect(policy)
         context = CheckpointContext(batch, self.info, self.settings, int(step))
@@ -242,6 +262,10 @@ class CellRunner:
             rollout_file=rollout_file,
             model_file=model_file,
             eval_seconds=elapsed,
+            train_seconds=train_seconds,
         ).as_stored()
         self.records.append(record)
-        self.emit(CheckpointDone(cell_id, self.attempt, record, files))
+        training = () if self.training_log is None else self.training_log.take()
+        self.emit(CheckpointDone(cell_id, self.attempt, record, files, training))
+        if self.trained_since is not None:
+            self.trained_since = time.perf_counter()

@@ -138,7 +138,7 @@ class RunRecorder:
         if isinstance(message, CheckpointDone):
             self.writer.add_checkpoint(tracked.cell.id, message.record, message.files)
             if self.log is not None:
-                self.log.checkpoint(tracked.cell, message.record)
+                self.log.checkpoint(tracked.cell, message.record, message.training)
             tracked.checkpoints += 1
             tracked.step = message.record.step
         elif isinstance(message, CellFinished):

@@ -151,7 +151,13 @@ def _execute(
         )  # StoreError (one line) on a full disk or a store that turned read-only
         jobs = [
             CellJob(
-                c, metric_names, threads[c.algorithm], save_models, plugins.selection, keep or c.keep_models
+                c,
+                metric_names,
+                threads[c.algorithm],
+                save_models,
+                plugins.selection,
+                keep or c.keep_models,
+                log_training=log is not None,
             )
             for c in plan.to_run
         ]

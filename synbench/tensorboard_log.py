@@ -4,7 +4,10 @@
 ``<log dir>/<cell id>/`` whose event file holds, at x = the checkpoint's env steps, every per-checkpoint
 metric (``metrics/<name>``: the same numbers the store holds), the checkpoint's evaluation time
 (``time/eval_seconds``) and the cell's env steps per second of wall time since its previous checkpoint
-(``time/env_steps_per_s``, training and evaluation together). The events are written where the store is
+(``time/env_steps_per_s``, training and evaluation together), its training seconds since the previous
+checkpoint (``time/train_seconds``), and what the cell's training logged since then
+(:mod:`synbench.training_log`: ``train/episode_return``, ``train/episode_length``, the algorithm's
+``train/*``), each at the env step it was logged at. The events are written where the store is
 written, by the driver, from the messages every executor brings back (a pool worker's, a Ray node's), so
 nothing assumes storage shared with the workers; their wall time is when the driver received the
 checkpoint. ``tensorboard --logdir <log dir>`` shows them, one run per cell, and W&B's TensorBoard sync
@@ -18,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -42,16 +46,22 @@ class TensorBoardLog:
         """A cell (re)started: its previous attempt's timing is forgotten."""
         self._last[cell.id] = (0, self.clock())
 
-    def checkpoint(self, cell: Cell, record: CheckpointRecord) -> None:
-        """Write the checkpoint's scalars at x = its env steps."""
+    def checkpoint(
+        self, cell: Cell, record: CheckpointRecord, training: Iterable[tuple[str, int, float]] = ()
+    ) -> None:
+        """Write the training's scalars at their env steps, then the checkpoint's at x = its env steps."""
         now = self.clock()
+        writer = self._writer(cell.id)
+        for tag, step, value in training:
+            if math.isfinite(float(value)):
+                writer.add_event(_scalar_event(str(tag), float(value), int(step), now))
         scalars = {f"metrics/{name}": value for name, value in sorted(record.metrics.items())}
         scalars["time/eval_seconds"] = record.eval_seconds
+        scalars["time/train_seconds"] = record.train_seconds
         last_step, last_time = self._last.get(cell.id, (0, now))
         if now > last_time and record.step > last_step:
             scalars["time/env_steps_per_s"] = (record.step - last_step) / (now - last_time)
         self._last[cell.id] = (record.step, now)
-        writer = self._writer(cell.id)
         for tag, value in scalars.items():
             if value is not None and math.isfinite(float(value)):
                 writer.add_event(_scalar_event(tag, float(value), record.step, now))

@@ -141,3 +141,13 @@ def test_the_iqm_is_scipys_trimmed_mean_at_every_size(n):
     assert aggregates.iqm([values[: n // 2], values[n // 2 :]]) == pytest.approx(
         stats.trim_mean(values, 0.25)
     )
+
+
+@pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
+def test_synbench_plot_writes_the_aggregate_figures_of_a_two_algorithm_store(arm_pd_smoke_store, tmp_path):
+    shown = run_cli("plot", str(arm_pd_smoke_store), "--out", str(tmp_path / "figures"))
+    assert shown.returncode == 0, shown.stderr
+    names = {p.name for p in (tmp_path / "figures").iterdir()}
+    for stem in ("aggregates__sample_efficiency", "aggregates__performance_profiles"):
+        assert {f"{stem}.png", f"{stem}.svg"} <= names
+        assert (tmp_path / "figures" / f"{stem}.png").stat().st_size > 1000

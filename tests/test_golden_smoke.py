@@ -252,6 +252,9 @@ def test_a_store_written_by_the_previous_version_reports_the_same_and_migrates(t
     _assert_report_matches_v1(build_report(store), golden)
     store.close()
     store = Store.create(copy)  # what `synbench run` does: an additive migration in place
-    assert store.schema_version == SCHEMA_VERSION == 2
+    assert store.schema_version == SCHEMA_VERSION == 3
     _assert_report_matches_v1(build_report(store), golden)
+    columns = {row[1] for row in store.connection.execute("PRAGMA table_info(checkpoints)")}
+    assert "train_seconds" in columns  # the version-2 step of the migration ran too
+    assert {c["train_seconds"] for cell in store.cells() for c in store.checkpoints(cell["id"])} == {None}
     store.close()

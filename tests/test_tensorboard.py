@@ -22,7 +22,7 @@ def test_a_two_worker_run_writes_one_event_file_per_cell_with_every_checkpoint(a
         tags = set(events.Tags()["scalars"])
         stored = cell["checkpoints"]
         assert {f"metrics/{m}" for m, v in stored[-1]["metrics"].items() if v is not None} <= tags
-        assert "time/eval_seconds" in tags
+        assert {"time/eval_seconds", "time/train_seconds"} <= tags
         sa = events.Scalars("metrics/sa")
         assert [e.step for e in sa] == [c["step"] for c in stored if c["metrics"]["sa"] is not None]
         assert sa[-1].value == pytest.approx(stored[-1]["metrics"]["sa"], rel=1e-6)  # float32

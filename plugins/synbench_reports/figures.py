@@ -22,6 +22,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from synbench import RolloutBatch, TrackedPoint, region
+from synbench_reports.aggregate_views import profile_figure, report_aggregates, sample_efficiency_figure
 from synbench_reports.escaping import mathtext_literal
 from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
 from synbench_reports.tables import adjusted_p
@@ -670,6 +671,15 @@ def report_figures(report: Report, store_root: Path | None = None) -> Iterator[F
         fig = performance_sea(report, kind)
         if fig is not None:
             yield FigureItem(f"performance_sea__{slugify(kind)}", f"performance vs SEA ({kind})", fig)
+    aggregates = report_aggregates(report)  # two algorithms or more: across configurations
+    if aggregates is not None:
+        for name, caption, fig in (
+            ("sample_efficiency", "sample efficiency: IQM, 95 % bands", sample_efficiency_figure),
+            ("performance_profiles", "performance profiles with 95 % bands", profile_figure),
+        ):
+            drawn = fig(aggregates)
+            if drawn is not None:
+                yield FigureItem(f"aggregates__{name}", caption, drawn)
 
 
 __all__ = [

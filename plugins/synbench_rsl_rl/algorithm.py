@@ -36,7 +36,7 @@ import io
 import math
 import os
 import random
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -232,6 +232,8 @@ class PPOAlgorithm(AlgorithmBase):
             with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the actor and critic modules
                 runner = OnPolicyRunner(vec_env, runner_config(hyperparameters), log_dir=None, device=device)
             size = iteration_steps(hyperparameters)
+            if context.logging:
+                log_losses(runner.alg, size, context.log_scalar)
             done = 0
             for step in checkpoints:
                 if step > done:
@@ -248,6 +250,27 @@ class PPOAlgorithm(AlgorithmBase):
                     policy.expire()
         finally:
             vec_env.close()
+
+
+def log_losses(alg: Any, size: int, log_scalar: Callable[[str, float, int], None]) -> None:
+    """Make ``alg.update`` (rsl-rl PPO: one call per iteration, returning its mean losses) log them.
+
+    Each loss ``name`` of the returned dict becomes ``train/loss_<name>`` at the env steps of the iteration's
+    end (``size`` env steps per iteration); what ``update`` computes and returns is unchanged.
+    """
+    update = alg.update
+    iterations = 0
+
+    def logged_update(*args: Any, **kwargs: Any) -> Any:
+        nonlocal iterations
+        losses = update(*args, **kwargs)
+        iterations += 1
+        for name, value in (losses or {}).items() if isinstance(losses, dict) else ():
+            if value is not None:
+                log_scalar(f"train/loss_{name}", float(value), iterations * size)
+        return losses
+
+    alg.update = logged_update
 
 
 def fitting_iteration(

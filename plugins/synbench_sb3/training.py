@@ -115,8 +115,13 @@ class SB3APIAlgorithm(AlgorithmBase):
                 raise SynbenchError(reason)
             with self._placed(device):
                 model = self._build(env, hyperparameters, context.seed, device)
+                if context.logging:  # SB3's train/* values into the run's TensorBoard files
+                    from synbench_sb3.scalars import forwarding_logger
+
+                    model.set_logger(forwarding_logger(context.log_scalar))
                 emitter = self._emitter(checkpoints, context.on_checkpoint)
-                model.learn(total_timesteps=context.total_steps, callback=emitter)
+                logged = {"log_interval": 1} if context.logging else {}  # SB3 writes its log every episode
+                model.learn(total_timesteps=context.total_steps, callback=emitter, **logged)
         finally:
             env.close()
             torch.set_num_threads(previous_threads)

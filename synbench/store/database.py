@@ -1,9 +1,11 @@
 """The results database: its schema and versions, opening it for writing or reading, transactions.
 
 ``synbench.db`` is SQLite in WAL mode. Schema versions: 2 records each run's metric table
-(``runs.metric_table_json``). A version-1 store (synbench 0.1.0 before the metric table) is read as it is,
-its runs getting the metric table that version computed (:data:`LEGACY_METRIC_TABLE_V1`), and is
-migrated in place — one additive ``ALTER TABLE`` — the first time ``synbench run`` writes to it.
+(``runs.metric_table_json``); 3 each checkpoint's training seconds (``checkpoints.train_seconds``). An
+older store is read as it is — a version-1 store's (synbench 0.1.0 before the metric table) runs get the
+metric table that version computed (:data:`LEGACY_METRIC_TABLE_V1`), a version-2 store's checkpoints no
+training seconds (``None``) — and is migrated in place, additive ``ALTER TABLE`` only, the first time
+``synbench run`` writes to it.
 
 Every SQLite or file-system error becomes one :class:`~synbench.errors.StoreError` line naming the
 database and what to do.
@@ -23,9 +25,9 @@ from typing import Any, TypeVar
 from synbench.errors import StoreError
 from synbench.store.files import file_error
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 DB_NAME = "synbench.db"
-_MIGRATABLE = (1,)
+_MIGRATABLE = (1, 2)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -46,7 +48,7 @@ CREATE TABLE IF NOT EXISTS cells (
 CREATE TABLE IF NOT EXISTS checkpoints (
     cell_id TEXT NOT NULL REFERENCES cells(id), step INTEGER NOT NULL,
     window_start INTEGER, window_length INTEGER, flagged INTEGER NOT NULL, flag_reason TEXT,
-    rollout_file TEXT, model_file TEXT, eval_seconds REAL,
+    rollout_file TEXT, model_file TEXT, eval_seconds REAL, train_seconds REAL,
     PRIMARY KEY (cell_id, step)
 );
 CREATE TABLE IF NOT EXISTS checkpoint_metrics (
@@ -206,10 +208,14 @@ class Database:
 
     def _migrate(self, db: sqlite3.Connection, version: int) -> None:
         """Upgrade a store of an older schema version in place (additive only; inside a transaction)."""
-        if version == 1:
+        if version <= 1:
             columns = {row[1] for row in db.execute("PRAGMA table_info(runs)")}
             if "metric_table_json" not in columns:
                 db.execute("ALTER TABLE runs ADD COLUMN metric_table_json TEXT")
+        if version <= 2:
+            columns = {row[1] for row in db.execute("PRAGMA table_info(checkpoints)")}
+            if "train_seconds" not in columns:
+                db.execute("ALTER TABLE checkpoints ADD COLUMN train_seconds REAL")
         db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
     @property

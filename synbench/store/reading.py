@@ -118,9 +118,11 @@ class Store(Database):
     def checkpoints(self, cell_id: str) -> list[dict[str, Any]]:
         """A cell's checkpoints in training order, each with its metrics and curves."""
         db = self.connection
+        has_train = "train_seconds" in {r[1] for r in db.execute("PRAGMA table_info(checkpoints)")}
         rows = db.execute(
             "SELECT step, window_start, window_length, flagged, flag_reason, rollout_file, model_file, "
-            "eval_seconds FROM checkpoints WHERE cell_id = ? ORDER BY step",
+            f"eval_seconds, {'train_seconds' if has_train else 'NULL'} FROM checkpoints WHERE cell_id = ? "
+            "ORDER BY step",
             (cell_id,),
         ).fetchall()
         metrics: dict[int, dict[str, float | None]] = {}
@@ -146,8 +148,9 @@ class Store(Database):
                 "metrics": dict(sorted(metrics.get(step, {}).items())),
                 "curves": curves.get(step, {}),
                 "eval_seconds": seconds,
+                "train_seconds": train_seconds,
             }
-            for step, start, length, flagged, reason, rollout, model, seconds in rows
+            for step, start, length, flagged, reason, rollout, model, seconds, train_seconds in rows
         ]
 
     def checkpoint_records(self, cell_id: str) -> list[CheckpointRecord]:
@@ -163,6 +166,7 @@ class Store(Database):
                 rollout_file=c["rollout_file"],
                 model_file=c["model_file"],
                 eval_seconds=c["eval_seconds"],
+                train_seconds=c["train_seconds"],
             )
             for c in self.checkpoints(cell_id)
         ]

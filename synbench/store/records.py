@@ -26,7 +26,10 @@ class CheckpointRecord:
         metrics: metric name → value (``None`` where not applicable).
         curves: curve kind (``"spatiotemporal_r2"``, ``"spatial_r2"``, ``"spatial_loadings"``) → values.
         rollout_file, model_file: paths relative to the store root (``None`` if not written).
-        eval_seconds: wall time of the checkpoint's evaluation.
+        eval_seconds: wall time of the checkpoint's evaluation (s).
+        train_seconds: wall time of the training since the previous checkpoint (s; from the start of
+            training for the first), evaluation excluded; ``None`` where the cell did not train (model
+            files of ``synbench evaluate``) or the store predates schema version 3.
     """
 
     step: int
@@ -38,6 +41,7 @@ class CheckpointRecord:
     rollout_file: str | None
     model_file: str | None
     eval_seconds: float
+    train_seconds: float | None = None
 
     def as_stored(self) -> CheckpointRecord:
         """The record as the store gives it back: metrics finite or ``None``, curves lists of floats."""
@@ -51,4 +55,5 @@ class CheckpointRecord:
             rollout_file=self.rollout_file,
             model_file=self.model_file,
             eval_seconds=float(self.eval_seconds),
+            train_seconds=finite_or_none(self.train_seconds),
         )

@@ -138,7 +138,9 @@ class StoreWriter:
         start, length = record.window if record.window else (None, None)
         with self.store.sqlite_errors(_WRITE), self.store.transaction() as db:
             db.execute(
-                "INSERT OR REPLACE INTO checkpoints VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR REPLACE INTO checkpoints (cell_id, step, window_start, window_length, flagged, "
+                "flag_reason, rollout_file, model_file, eval_seconds, train_seconds) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     cell_id,
                     record.step,
@@ -149,6 +151,7 @@ class StoreWriter:
                     record.rollout_file,
                     record.model_file,
                     record.eval_seconds,
+                    finite_or_none(record.train_seconds),
                 ),
             )
             db.executemany(
