@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import itertools
 import json
 import re
 
@@ -32,6 +33,11 @@ def test_the_tidy_table_holds_every_checkpoint_and_run_value_once(store, tmp_pat
     one = report["cells"][0]
     row = table[(table.run == one["id"]) & (table.level == "run") & (table.metric == "performance")]
     assert row.value.item() == pytest.approx(one["run_metrics"]["performance"])
+    for cell in report["cells"]:  # wall-clock time: each checkpoint's training and evaluation, summed
+        times = table[(table.run == cell["id"]) & (table.level == "checkpoint") & (table.metric == "sa")]
+        spent = [cp["train_seconds"] + cp["eval_seconds"] for cp in cell["checkpoints"]]
+        assert list(times.wall_seconds) == pytest.approx(list(itertools.accumulate(spent)))
+        assert all(cp["train_seconds"] >= 0 for cp in cell["checkpoints"])
 
 
 def test_the_rliable_scores_are_runs_by_tasks_per_algorithm(store):
@@ -68,7 +74,7 @@ def test_text_cells_of_the_tidy_table_cannot_start_a_formula():
     TidyReporter().render(report, text)
     rows = text.getvalue().splitlines()[1:]
     assert all(not cell.startswith(("=", "+", "@")) for row in rows for cell in row.split(","))
-    assert rows[-1].endswith(",run,5,fsa,,,")  # not applicable: an empty value
+    assert rows[-1].endswith(",run,5,fsa,,,,")  # not applicable: an empty value (and no wall seconds)
 
 
 def test_the_pandas_snippet_of_docs_results_md_runs_on_a_real_export(store, tmp_path, monkeypatch):

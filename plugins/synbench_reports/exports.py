@@ -1,9 +1,11 @@
 """Reporters whose output other tools read: a tidy long table (pandas, polars, R) and rliable's score arrays.
 
 - ``tidy`` (CSV): one row per cell × checkpoint × per-checkpoint metric and per cell × run-level metric:
-  ``run, agent, configuration, algorithm, seed, level, step, metric, value, flagged, flag_reason``
-  (``level`` is ``checkpoint`` or ``run``; a run-level row's ``step`` is its cell's final checkpoint;
-  an empty ``value`` is not applicable). Text cells are escaped against spreadsheet formulas.
+  ``run, agent, configuration, algorithm, seed, level, step, metric, value, flagged, flag_reason,
+  wall_seconds`` (``level`` is ``checkpoint`` or ``run``; a run-level row's ``step`` is its cell's final
+  checkpoint; an empty ``value`` is not applicable; ``wall_seconds`` is the cell's training and
+  evaluation time up to the end of that checkpoint, empty where the store has no training seconds).
+  Text cells are escaped against spreadsheet formulas.
 - ``rliable`` (JSON): per run-level metric, rliable's ``{algorithm: runs × tasks}`` score matrices (the
   configurations are the tasks, in report order; a missing run is ``null``), raw, with each task's min and
   max over every algorithm's runs so a reader can normalise as synbench aggregate does (docs/metrics.md
@@ -32,8 +34,27 @@ TIDY_COLUMNS = (
     "value",
     "flagged",
     "flag_reason",
+    "wall_seconds",
 )
 """The columns of the ``tidy`` table, in order."""
+
+
+def wall_seconds(checkpoints: list[Mapping[str, Any]]) -> list[float | None]:
+    """Per checkpoint, the cell's wall seconds (training + evaluation) up to the end of its evaluation.
+
+    ``None`` from the first checkpoint without training seconds on (a store of schema version 2, or
+    model files of ``synbench evaluate``, which trained elsewhere).
+    """
+    total: float | None = 0.0
+    out: list[float | None] = []
+    for checkpoint in checkpoints:
+        train, evaluate = checkpoint.get("train_seconds"), checkpoint.get("eval_seconds")
+        if total is None or train is None or evaluate is None:
+            total = None
+        else:
+            total += float(train) + float(evaluate)
+        out.append(total)
+    return out
 
 
 def _number(value: Any) -> str:
@@ -54,7 +75,8 @@ class TidyReporter:
             who = [csv_cell(cell["id"]), csv_cell(cell["agent"]), csv_cell(cell["agent_label"])]
             who += [csv_cell(cell["algorithm"]), cell["seed"]]
             checkpoints = cell.get("checkpoints") or []
-            for checkpoint in checkpoints:
+            clock = wall_seconds(checkpoints)
+            for checkpoint, seconds in zip(checkpoints, clock, strict=True):
                 flagged = "true" if checkpoint.get("flagged") else "false"
                 reason = csv_cell(checkpoint.get("flag_reason") or "")
                 for metric, value in sorted((checkpoint.get("metrics") or {}).items()):
@@ -66,11 +88,13 @@ class TidyReporter:
                         _number(value),
                         flagged,
                         reason,
+                        _number(seconds),
                     ]
                     writer.writerow(row)
             final = checkpoints[-1]["step"] if checkpoints else ""
+            total = _number(clock[-1]) if clock else ""
             for metric, value in (cell.get("run_metrics") or {}).items():
-                writer.writerow([*who, "run", final, csv_cell(metric), _number(value), "", ""])
+                writer.writerow([*who, "run", final, csv_cell(metric), _number(value), "", "", total])
 
 
 class RliableReporter:
