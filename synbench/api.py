@@ -169,18 +169,49 @@ class Agent(Protocol):
 # --------------------------------------------------------------------------------------------------
 # Algorithms and policies
 # --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RolloutStart:
+    """What a policy is told when an evaluation rollout starts (:meth:`Policy.start_rollout`).
+
+    Attributes:
+        index: r, the rollout's index in the checkpoint's R rollouts (0 ≤ r < R); in lockstep collection
+            also the row of the rollout in every ``act_batch``/``sample_batch`` call.
+        seed: the seed its env was reset with (``evaluation.seed + 1000·training seed + r``: the same for
+            rollout r at every checkpoint of a cell).
+        env: the env the rollout runs on, just reset; the policy may read its state (never write it, nor
+            step or reset it).
+        rollouts: R, the number of rollouts of the checkpoint.
+    """
+
+    index: int
+    seed: int
+    env: Any
+    rollouts: int
+
+
 @runtime_checkable
 class Policy(Protocol):
-    """A frozen, deterministic policy handed out at a checkpoint.
+    """A frozen, deterministic policy handed out at a checkpoint (docs/plugins.md, "Policies").
 
-    A model-based controller (e.g. the PD baseline) that needs the plant's state beyond the observation
-    may also define ``observe_env(env)``: the rollout collector calls it with the evaluation env after
-    every reset, before the first ``act``; the policy may then read (never write) the env's state.
+    **The contract**: ``act`` is a pure function of the observation, the state of the env the policy
+    observes and the rollout it was told of: called twice with the same observation in the same state
+    of the same rollout, it returns the same action, and nothing it returns depends on how often it was
+    called before (a count of its own calls, a clock). A time-driven controller reads the time from the
+    env it observes. This is what makes rollouts reproducible, the same in both collection modes, and
+    the same after a model file is loaded again; :func:`synbench.testing.check_algorithm` checks it.
 
-    Optional, for lockstep collection (``evaluation.batched_rollouts``): ``act_batch(observations)``,
-    (B, obs_dim) → (B, A). Optional, for an algorithm that declares ``stochastic_policy``
-    (``evaluation.variability = { kind = "policy_sampling" }``, see :class:`StochasticPolicy`):
-    ``sample(observation, rng, scale)`` and, for lockstep, ``sample_batch(observations, rngs, scale)``.
+    Optional hooks, each called by the rollout collector where the policy defines it:
+
+    - ``start_rollout(rollout: RolloutStart)``: after each rollout's ``env.reset``, before its first
+      action; tells the rollout's index, reset seed and env. In lockstep collection it is called for every
+      rollout, in index order, before the first ``act_batch``.
+    - ``observe_env(env)``: the older, narrower hook: after each reset, with the env, before the first
+      ``act``; called only when the policy has no ``start_rollout``, and a policy with it (and without
+      ``start_rollout``) is collected one rollout after the other.
+    - ``act_batch(observations)``, (B, obs_dim) → (B, A), for lockstep collection
+      (``evaluation.batched_rollouts``): row b as ``act(observations[b])`` would give it for rollout b.
+    - ``sample(observation, rng, scale)`` and, for lockstep, ``sample_batch(observations, rngs, scale)``:
+      for an algorithm that declares ``stochastic_policy`` (see :class:`StochasticPolicy`).
     """
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -188,8 +219,15 @@ class Policy(Protocol):
         ...
 
     def save(self, path: Path) -> Path | None:
-        """Save the model under ``path`` (without suffix); return the written file or ``None``."""
+        """Save the model under ``path`` (without suffix); return the written file or ``None``.
+
+        Called at a checkpoint whose model file the run keeps, after the checkpoint's rollouts.
+        """
         ...
+
+
+POLICY_HOOKS = ("start_rollout", "observe_env", "act_batch", "sample", "sample_batch")
+"""The optional methods of a :class:`Policy`, in the order docs/plugins.md documents them."""
 
 
 @runtime_checkable
@@ -361,6 +399,10 @@ class Algorithm(Protocol):
         """Train for ``context.total_steps`` env steps, calling ``context.on_checkpoint`` on schedule."""
         ...
 
+    # Optional: ``check_hyperparameters(agent, env, hyperparameters) -> None`` refuses a combination of
+    # resolved hyperparameters with one agent (its AgentInfo and a fresh env, the same as incompatibility
+    # gets) by raising InvalidParameterError(message, key=(name,)); ``synbench validate`` and ``run`` call
+    # it for every configuration before anything trains and report it at the key's path in the suite file.
     # Optional: ``schedule_problem(checkpoints, hyperparameters) -> str | None`` says why the algorithm
     # cannot hand out checkpoints at these env steps (e.g. PPO only between iterations); the suite check
     # calls it, so a bad schedule is refused before any training.
@@ -384,6 +426,20 @@ class Algorithm(Protocol):
     # Optional: ``stochastic_policy: bool`` (default False), whether the policies it hands out are
     # StochasticPolicy objects, so that evaluation.variability kind "policy_sampling" may sample them;
     # a suite asking it of an algorithm without it is refused before anything trains.
+
+
+ALGORITHM_OPTIONS = (
+    "check_hyperparameters",
+    "schedule_problem",
+    "added_hyperparameters",
+    "preferred_threads",
+    "stochastic_policy",
+    "load_policy",
+    "model_suffixes",
+    "claims_model_file",
+    "rl_zoo3_algo",
+)
+"""The optional members of an :class:`Algorithm` (the comments above), in docs/plugins.md's order."""
 
 
 # --------------------------------------------------------------------------------------------------

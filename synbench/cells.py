@@ -13,6 +13,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from synbench.algorithm_sweeps import (
+    HyperparameterCheck,
+    configuration_algorithms,
+    configuration_hyperparameters,
+    hyper_suffix,
+    swept_location,
+)
 from synbench.api import AgentInfo, Algorithm, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
 from synbench.cell import (
@@ -128,17 +135,24 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         evaluation = config.evaluation or suite_evaluation
         where = f"{source}: agents[{config.entry}] ('{config.name}')"
         entry = f"{source}: agents[{config.entry}]"
+        runs = configuration_algorithms(suite, chosen, config)
         agent, params, info, settings = configure_agent(
             plugins, evaluation, config.name, config.params, where, f"{entry}.name", f"{entry}.params"
         )
-        label = config.label or _label(config.name, params, config.params)
+        label = config.label or _label(config.name, params, config.params) + hyper_suffix(config)
         _check_unique(config, label, params, training, labels, source)
-        _check_sampling(plugins, chosen, settings, source)
-        episode_steps, pairs = check_configuration(plugins, chosen, agent, info, params, settings, where)
-        for algo_name in chosen:
-            hyper = hyperparameters[algo_name]
+        _check_sampling(plugins, runs, settings, source)
+        own = {name: configuration_hyperparameters(plugins, suite, config, name) for name in runs}
+        hyper_for = {name: own[name] or hyperparameters[name] for name in runs}
+        swept_where = swept_location(suite, config)
+        hyper_where = {name: swept_where or f"{source}: algorithms.{name}.hyperparameters" for name in runs}
+        episode_steps, pairs = check_configuration(
+            plugins, runs, agent, info, params, settings, where, hyper_for, hyper_where
+        )
+        for algo_name in runs:
+            hyper = hyper_for[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)
-            schedule = schedules.get(algo_name, training, f"agents[{config.entry}].training")
+            schedule = schedules.get(algo_name, training, f"agents[{config.entry}].training", own[algo_name])
             for seed in seeds:
                 # the id hashes the suite's own tables, so ids stay stable however the settings are
                 # represented (an entry's own variability is hashed as part of its evaluation table)
@@ -170,18 +184,35 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
 
 
 class _Schedules:
-    """Each algorithm's :class:`Schedule` per training table, checked once (``schedule_problem``)."""
+    """Each algorithm's :class:`Schedule` per training table, checked once (``schedule_problem``).
+
+    A configuration with its own hyperparameters (a hyperparameter sweep's value) is checked with them.
+    """
 
     def __init__(self, suite: Suite, plugins: Plugins, hyperparameters: Mapping[str, dict[str, Any]]) -> None:
         self.suite, self.plugins, self.hyperparameters = suite, plugins, hyperparameters
-        self.known: dict[tuple[str, Training], Schedule] = {}
+        self.known: dict[tuple[str, Training, str], Schedule] = {}
 
-    def get(self, name: str, training: Training, where: str) -> Schedule:
-        if (name, training) not in self.known:
+    def get(self, name: str, training: Training, where: str, own: dict[str, Any] | None = None) -> Schedule:
+        hyper = own or self.hyperparameters[name]
+        key = (name, training, json.dumps(hyper, sort_keys=True, default=str))
+        if key not in self.known:
             algorithm = self.plugins.algorithms.get(name)
-            _check_schedule(algorithm, self.suite, name, self.hyperparameters[name], training, where)
-            self.known[name, training] = Schedule.for_algorithm(algorithm, training)
-        return self.known[name, training]
+            if algorithm.needs_training and training.steps == 0:
+                if "training" not in self.suite.model_fields_set and where == "training":
+                    raise SuiteError(
+                        f"{self.suite.source}: the suite has no [training] table, but algorithm '{name}' "
+                        "trains; add [training] with steps = <env steps> (a suite of controllers alone, "
+                        "needs_training = false, may leave it out)"
+                    )
+                raise SuiteError(
+                    f"{self.suite.source}: {where}.steps: 0 (no training), but algorithm '{name}' trains "
+                    "(only an algorithm with needs_training = false, a controller, runs without training); "
+                    "give steps > 0, or run the controllers alone (--algo)"
+                )
+            _check_schedule(algorithm, self.suite, name, hyper, training, where)
+            self.known[key] = Schedule.for_algorithm(algorithm, training)
+        return self.known[key]
 
 
 def _check_metric_names(suite: Suite, plugins: Plugins) -> None:
@@ -250,18 +281,36 @@ def check_configuration(
     params: dict[str, Any],
     settings: EvaluationSettings,
     where: str,
+    hyperparameters: Mapping[str, Mapping[str, Any]] | None = None,
+    hyper_where: Mapping[str, str] | None = None,
 ) -> tuple[int | None, dict[str, tuple[int, int]]]:
-    """Build one env: every algorithm can drive it and its episodes reach the window.
+    """Build one env: every algorithm can drive it with its hyperparameters; its episodes reach the window.
+
+    Args:
+        plugins: the loaded plugins.
+        algorithms: the algorithms the configuration runs.
+        agent: the agent; ``params`` its resolved parameters, ``info`` its info.
+        info: the agent's info.
+        params: the resolved parameters.
+        settings: the configuration's evaluation settings.
+        where: the configuration's location (``suite.toml: agents[0] ('arm3d')``).
+        hyperparameters: algorithm → its resolved hyperparameters for this configuration, for the
+            algorithms' optional ``check_hyperparameters(agent, env, hyperparameters)``; ``None``: none.
+        hyper_where: algorithm → where those hyperparameters are in the suite file (``suite.toml:
+            algorithms.sac.hyperparameters``, to which the refused key is appended, or a sweep value's
+            ``suite.toml: agents[0].sweep.values[2]``).
 
     Returns:
         The env's episode length (:func:`episode_limit`) and the agent's joint pairs as action indices.
 
     Raises:
-        SuiteError: an algorithm that cannot drive the agent, or episodes too short for the window.
+        SuiteError: an algorithm that cannot drive the agent or refuses its hyperparameters for it, or
+            episodes too short for the window.
     """
     names = list(info.joint_names)
     pairs = {key: (names.index(a), names.index(b)) for key, (a, b) in info.joint_pairs.items()}
-    return _check_env(plugins, algorithms, agent, info, params, settings, where), pairs
+    hyper = HyperparameterCheck(hyperparameters or {}, hyper_where or {}, where)
+    return _check_env(plugins, algorithms, agent, info, params, settings, where, hyper), pairs
 
 
 def _where(config: AgentConfiguration) -> str:
@@ -285,7 +334,8 @@ def _check_unique(
     The same configuration under two labels stays valid (e.g. one robot in two sweeps of a study).
     """
     where = _where(config)
-    key = (config.name, json.dumps(params, sort_keys=True, default=str), training)
+    own = json.dumps(config.hyperparameters, sort_keys=True, default=str)  # a hyperparameter sweep's value
+    key = (config.name, json.dumps(params, sort_keys=True, default=str), training, own)
     if label in labels:
         first, first_key = labels[label]
         if first_key == key and config.sweep is not None and first == where:
@@ -394,6 +444,7 @@ def _check_env(
     params: dict[str, Any],
     settings: EvaluationSettings,
     where: str,
+    hyper: HyperparameterCheck | None = None,
 ) -> int | None:
     """Build one env: every algorithm must be able to drive it, and its episodes must reach the window.
 
@@ -404,9 +455,12 @@ def _check_env(
     try:
         limit = episode_limit(env)
         for algo_name in chosen:
-            reason = plugins.algorithms.get(algo_name).incompatibility(info, env)
+            algorithm = plugins.algorithms.get(algo_name)
+            reason = algorithm.incompatibility(info, env)
             if reason:
                 raise SuiteError(f"{where}: algorithm '{algo_name}' cannot drive this agent: {reason}")
+            if hyper is not None:
+                hyper.run(algorithm, algo_name, info, env)
         _check_variability_env(settings.variability, env, info, where)
     finally:
         env.close()

@@ -5,17 +5,22 @@ Two ways, with the same records:
 - **one after another** (the default): rollout r resets the evaluation env with ``seed + r`` and calls
   ``policy.act`` once per step;
 - **in lockstep** (``evaluation.batched_rollouts = true``, for a policy with ``act_batch``): R envs, reset
-  with the same seeds, step together, with one batched policy call per step for all rollouts still
-  running. A policy whose ``act_batch`` maps each row as ``act`` maps it (numpy controllers, for
-  example) gives bit-identical rollouts; a neural network usually does not, because a batched matrix
-  product rounds differently from R single-row ones (measured for a torch MLP: up to 6e-8 in float32
-  actions), which a chaotic simulation can amplify. That is why lockstep is opt-in and changes a cell's id.
+  with the same seeds, step together, with one batched policy call per step for all R rollouts (row b is
+  rollout b), until the first of them ends — every rollout is cut to the shortest anyway. A policy whose
+  ``act_batch`` maps each row as ``act`` maps it (numpy controllers, for example) gives bit-identical
+  rollouts; a neural network usually does not, because a batched matrix product rounds differently from
+  R single-row ones (measured for a torch MLP: up to 6e-8 in float32 actions), which a chaotic
+  simulation can amplify. That is why lockstep is opt-in and changes a cell's id.
 
 Both ways honour ``evaluation.variability`` (:mod:`synbench.variability`) identically: rollout r draws
 every random number of its motor noise or action sampling from its own Generator
 (:func:`synbench.variability.rollout_generator` of its reset seed), in the same order in both modes, and
 a start-state spread is set on every evaluation env before its first reset. With ``none`` nothing is drawn
 and nothing is set: the rollouts are those of synbench 0.1.
+
+Both ways tell a policy which rollout starts where it asks (:class:`synbench.api.Policy`): its
+``start_rollout`` hook gets each rollout's :class:`~synbench.api.RolloutStart` (index, reset seed, env)
+after the reset and before the first action; a policy with only the older ``observe_env`` gets the env.
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS, SIGNALS_KEY, Policy
+from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS, SIGNALS_KEY, Policy, RolloutStart
 from synbench.capabilities import StartSpread, capabilities_of, require
 from synbench.errors import SynbenchError
 from synbench.rollout import RolloutBatch
@@ -89,6 +94,12 @@ class _Recorder:
         return {**self.record, **self.optional}
 
 
+def _hook(policy: Any, name: str) -> Callable[..., Any] | None:
+    """The policy's optional hook ``name`` (api.Policy), or ``None`` where it has none."""
+    hook = getattr(policy, name, None)
+    return hook if callable(hook) else None
+
+
 class RolloutCollector:
     """Collects R rollouts of T steps on its own envs, seeded independently of training.
 
@@ -99,7 +110,8 @@ class RolloutCollector:
         seed: rollout r resets with seed ``seed + r``, so every checkpoint sees the same start states.
         dt: seconds per env step.
         make_env: builds the further R − 1 envs that lockstep collection needs (built once, on first use).
-        batched: collect in lockstep when the policy has ``act_batch`` (and no ``observe_env``).
+        batched: collect in lockstep when the policy has ``act_batch`` (and, if it has ``observe_env``,
+            ``start_rollout`` too).
         unavailable: required signals the agent declared unavailable (``AgentInfo.unavailable_signals``):
             not read, and ``None`` in the batch.
         variability: what makes the rollouts differ (``evaluation.variability``; default: nothing).
@@ -142,7 +154,7 @@ class RolloutCollector:
         if self.uses_lockstep(policy):
             records = self._lockstep(policy)
         else:
-            records = [self._one(policy, self.seed + r) for r in range(self.rollouts)]
+            records = [self._one(policy, r) for r in range(self.rollouts)]
         shortest = min(len(rec["reward"]) for rec in records)
         if shortest < 2:
             raise SynbenchError(
@@ -162,7 +174,8 @@ class RolloutCollector:
             self.batched
             and self.make_env is not None
             and callable(getattr(policy, batch_method, None))
-            and getattr(policy, "observe_env", None) is None  # a model-based controller reads one env
+            # a controller with only observe_env reads one env at a time; start_rollout names each one
+            and (getattr(policy, "observe_env", None) is None or _hook(policy, "start_rollout") is not None)
         )
 
     def close(self) -> None:
@@ -173,12 +186,21 @@ class RolloutCollector:
         self._signal_readers = {}  # ids of closed envs may be reused
         self._spread_set = set()
 
-    def _one(self, policy: Any, seed: int) -> dict[str, list[Any]]:
+    def _start(self, policy: Any, index: int, env: Any) -> None:
+        """Tell the policy that rollout ``index`` starts on ``env`` (its hooks of api.Policy, if any)."""
+        start = _hook(policy, "start_rollout")
+        if start is not None:
+            start(RolloutStart(index, self.seed + index, env, self.rollouts))
+            return
+        observe = _hook(policy, "observe_env")
+        if observe is not None:  # a model-based controller reads the plant's state (see api.Policy)
+            observe(env)
+
+    def _one(self, policy: Any, index: int) -> dict[str, list[Any]]:
+        seed = self.seed + index
         self._prepare(self.env)
         obs, reset_info = self.env.reset(seed=seed)
-        observe = getattr(policy, "observe_env", None)
-        if observe is not None:  # a model-based controller reads the plant's state (see api.Policy)
-            observe(self.env)
+        self._start(policy, index, self.env)
         kind, scale = self.variability.kind, self.variability.scale
         noisy = kind in NOISE_KINDS
         rng = rollout_generator(seed) if noisy or kind == "policy_sampling" else None
@@ -230,9 +252,13 @@ class RolloutCollector:
             observations.append(obs)
             recorders.append(_Recorder(reset_info, self._readers(env), self.required, applied=noisy))
             rngs.append(rollout_generator(self.seed + r) if draws else None)
+        for r, env in enumerate(envs):
+            self._start(policy, r, env)
         running = list(range(self.rollouts))
         for _ in range(self.steps):
-            if not running:
+            if len(running) < self.rollouts:
+                # a rollout ended: every rollout is cut to the shortest (collect), so the others' further
+                # steps would be dropped; stopping here keeps row b of every batch call rollout b
                 break
             stacked = np.stack([observations[r] for r in running])
             if kind == "policy_sampling":

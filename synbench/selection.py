@@ -3,8 +3,10 @@
 A selector names a key and the values it accepts. The key is ``agent`` (agent name), ``label`` (the
 configuration's table label), ``algo`` (algorithm name), ``seed``, ``sweep`` (the parameter a suite's
 ``sweep`` varies: ``sweep=torque_scale`` keeps that sweep's configurations and no other entry with the
-same parameters), or an agent parameter, matched against
-each configuration's *resolved* parameters (defaults included). Values are read as TOML scalars, so
+same parameters), an agent parameter, matched against
+each configuration's *resolved* parameters (defaults included), or an algorithm hyperparameter as
+``<algorithm>.<name>`` (``sac.ent_coef=0.1``: that algorithm's cells whose resolved hyperparameter has
+the value; the other algorithms' cells never match). Values are read as TOML scalars, so
 ``dof=2`` matches the integer 2, ``mass_scale=2.0`` the float and ``task=squat`` the string; a number
 matches a number of equal value (``mass_scale=2`` matches 2.0) but never a boolean. Several selectors
 AND together; the values of one OR. A slice keeps the ids of the full suite's cells, so a later full run
@@ -50,9 +52,25 @@ class Selector:
             return any(_same(value, cell.seed) for value in self.values)
         if self.key == "sweep":
             return cell.sweep is not None and cell.sweep[0] in self.raw_values
+        hyper = _hyperparameter(cell, self.key)
+        if hyper is not None:
+            return any(_same(value, hyper[0]) for value in self.values)
         if self.key not in cell.agent_params:
             return False
         return any(_same(value, cell.agent_params[self.key]) for value in self.values)
+
+
+def _hyperparameter(cell: Cell, key: str) -> tuple[Any] | None:
+    """``(value,)`` of ``key`` = ``<algorithm>.<name>`` in the cell's hyperparameters, if it is the cell's."""
+    algorithm, dot, name = key.partition(".")
+    if not dot or algorithm != cell.algorithm or name not in cell.hyperparameters:
+        return None
+    return (cell.hyperparameters[name],)
+
+
+def _hyperparameter_keys(cells: Sequence[Cell]) -> list[str]:
+    """Every ``<algorithm>.<name>`` of the cells' hyperparameters, sorted."""
+    return sorted({f"{c.algorithm}.{name}" for c in cells for name in c.hyperparameters})
 
 
 def _scalar(text: str) -> Any:
@@ -101,7 +119,7 @@ def parse_selector(text: str) -> Selector:
     if not sep or not key or not all(values):
         raise SynbenchError(
             f"--only {text!r}: expected KEY=VALUE[,VALUE...], e.g. --only dof=2,8 or --only agent=arm2d "
-            f"(KEY: {', '.join(CELL_KEYS)} or an agent parameter)"
+            f"(KEY: {', '.join(CELL_KEYS)}, an agent parameter or an <algorithm>.<hyperparameter>)"
         )
     return Selector(key, tuple(_scalar(value) for value in values), text.strip(), tuple(values))
 
@@ -122,6 +140,8 @@ def _present(cells: Sequence[Cell], key: str) -> list[Any]:
         return [c.seed for c in cells]
     if key == "sweep":
         return [c.sweep[0] for c in cells if c.sweep is not None]
+    if key in _hyperparameter_keys(cells):
+        return [found[0] for c in cells if (found := _hyperparameter(c, key)) is not None]
     return [c.agent_params[key] for c in cells if key in c.agent_params]
 
 
@@ -140,12 +160,14 @@ def select_cells(cells: Sequence[Cell], only: Sequence[str] | Sequence[Selector]
         return list(cells)
     selectors = [s if isinstance(s, Selector) else parse_selector(s) for s in only]
     parameters = sorted({name for c in cells for name in c.agent_params})
+    hyperparameters = _hyperparameter_keys(cells)
     for selector in selectors:
-        if selector.key not in CELL_KEYS and selector.key not in parameters:
-            valid = ", ".join([*CELL_KEYS, *parameters])
+        if selector.key not in CELL_KEYS and selector.key not in [*parameters, *hyperparameters]:
+            valid = ", ".join([*CELL_KEYS, *parameters]) + " or an <algorithm>.<hyperparameter>"
             raise SynbenchError(
                 f"--only {selector.text}: no configuration of this suite has a key '{selector.key}'."
-                f"{did_you_mean(selector.key, [*CELL_KEYS, *parameters])} Valid keys: {valid}."
+                f"{did_you_mean(selector.key, [*CELL_KEYS, *parameters, *hyperparameters])} Valid keys: "
+                f"{valid}."
             )
         if not any(selector.matches(c) for c in cells):
             raise SynbenchError(

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -98,10 +99,44 @@ class SuiteMeta(_Strict):
 
 
 class Sweep(_Strict):
-    """A sweep over one agent parameter: one agent configuration per value."""
+    """A sweep over one agent parameter or one algorithm hyperparameter: one configuration per value.
 
-    param: str = Field(description="The agent parameter to sweep.")
+    ``param`` names an agent parameter; ``hyperparameter`` names an algorithm's hyperparameter as
+    ``"<algorithm>.<name>"`` (``"sac.ent_coef"``), whose configurations run that algorithm only (the
+    suite's other algorithms do not depend on it; they run in the entry's unswept configurations, if any).
+    """
+
+    param: str | None = Field(None, min_length=1, description="The agent parameter to sweep.")
+    hyperparameter: str | None = Field(
+        None,
+        pattern=r"^[^.\s]+\.[^.\s]+$",
+        description="The algorithm hyperparameter to sweep, as '<algorithm>.<name>' (e.g. 'sac.ent_coef').",
+    )
     values: list[Any] = Field(min_length=1, description="The values, one configuration each.")
+
+    @model_validator(mode="after")
+    def _one_target(self) -> Sweep:
+        if (self.param is None) == (self.hyperparameter is None):
+            raise ValueError(
+                "give either 'param' (an agent parameter) or 'hyperparameter' ('<algorithm>.<name>'), "
+                "exactly one"
+            )
+        return self
+
+    @property
+    def swept(self) -> str:
+        """What the sweep varies, as reports name it: the parameter, or ``<algorithm>.<name>``."""
+        return self.param if self.param is not None else str(self.hyperparameter)
+
+    @property
+    def algorithm(self) -> str | None:
+        """The algorithm of a hyperparameter sweep (``None`` for an agent-parameter sweep)."""
+        return None if self.hyperparameter is None else self.hyperparameter.split(".", 1)[0]
+
+    @property
+    def key(self) -> str:
+        """The swept parameter's or hyperparameter's own name (without the algorithm)."""
+        return self.param if self.param is not None else str(self.hyperparameter).split(".", 1)[1]
 
 
 class TrainingOverride(_Strict):
@@ -112,7 +147,9 @@ class TrainingOverride(_Strict):
     validated as a whole :class:`Training`.
     """
 
-    steps: int | None = Field(None, gt=0, le=MAX_STEPS, description="Training budget in env steps (> 0).")
+    steps: int | None = Field(
+        None, ge=0, le=MAX_STEPS, description="Training budget in env steps (0: controllers only)."
+    )
     checkpoints: int | None = Field(
         None, gt=0, le=MAX_CHECKPOINTS, description="Number of evenly spaced checkpoints."
     )
@@ -302,7 +339,12 @@ class Evaluation(_Strict):
 class Training(_Strict):
     """The ``[training]`` table: budget and checkpoint schedule, in env steps."""
 
-    steps: int = Field(gt=0, le=MAX_STEPS, description="Training budget per cell in env steps (> 0).")
+    steps: int = Field(
+        ge=0,
+        le=MAX_STEPS,
+        description="Training budget per cell in env steps; 0 only where every algorithm trains nothing "
+        "(needs_training = false: a controller, one checkpoint at step 0).",
+    )
     checkpoints: int | None = Field(
         None,
         gt=0,
@@ -324,6 +366,11 @@ class Training(_Strict):
         if self.checkpoints is not None and self.checkpoint_every is not None:
             raise ValueError("give either 'checkpoints' or 'checkpoint_every', not both")
         every = self.checkpoint_every
+        if self.steps == 0 and (every is not None or self.checkpoints is not None):
+            raise ValueError(
+                "steps = 0 (no training) has one checkpoint, at step 0; leave out "
+                f"'{'checkpoint_every' if every is not None else 'checkpoints'}'"
+            )
         if every is not None and every > self.steps:
             raise ValueError(f"checkpoint_every ({every}) exceeds the budget steps ({self.steps})")
         if every is not None and math.ceil(self.steps / every) > MAX_CHECKPOINTS:
@@ -334,7 +381,12 @@ class Training(_Strict):
         return self
 
     def schedule(self) -> tuple[int, ...]:
-        """Checkpoint env steps, ascending, ending at ``steps``; the first is at steps / count."""
+        """Checkpoint env steps, ascending, ending at ``steps``; the first is at steps / count.
+
+        A budget of 0 steps (controllers without training) has the one checkpoint ``(0,)``.
+        """
+        if self.steps == 0:
+            return (0,)
         if self.checkpoint_every is not None:
             points = list(range(self.checkpoint_every, self.steps + 1, self.checkpoint_every))
             if points[-1] != self.steps:
@@ -435,7 +487,10 @@ class Suite(_Strict):
             "flagged), which are always computed; empty = every registered metric."
         ),
     )
-    training: Training
+    training: Training = Field(
+        default_factory=lambda: Training(steps=0),
+        description="Budget and schedule; may be left out where every algorithm is a controller (steps 0).",
+    )
     evaluation: Evaluation = Field(default_factory=Evaluation)
     profiles: dict[str, Profile] = Field(default_factory=dict)
     profile: str | None = Field(None, description="The applied profile (set by the loader).")
@@ -492,6 +547,12 @@ class AgentConfiguration:
     """Index of the ``[[agents]]`` entry."""
     evaluation: Evaluation | None = None
     """The entry's evaluation (its own variability over the suite's); ``None``: the suite's."""
+    hyperparameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    """Algorithm → the hyperparameters this configuration gives it (a hyperparameter sweep's value)."""
+    algorithm: str | None = None
+    """The only algorithm this configuration runs (a hyperparameter sweep's); ``None``: every one chosen."""
+    value_index: int | None = None
+    """The index of the sweep value in ``sweep.values`` (for error locations); ``None`` outside a sweep."""
 
 
 def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
@@ -507,9 +568,33 @@ def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
                 )
             )
             continue
-        for value in entry.sweep.values:
-            params = {**entry.params, entry.sweep.param: value}
-            label = f"{entry.label}[{entry.sweep.param}={value}]" if entry.label else None
-            sweep = (entry.sweep.param, value)
-            configs.append(AgentConfiguration(entry.name, label, params, sweep, training, index, evaluation))
+        sweep = entry.sweep
+        for position, value in enumerate(sweep.values):
+            swept = (sweep.swept, value)
+            label = f"{entry.label}[{sweep.swept}={value}]" if entry.label else None
+            if sweep.param is not None:
+                params = {**entry.params, sweep.param: value}
+                configs.append(
+                    AgentConfiguration(
+                        entry.name, label, params, swept, training, index, evaluation, value_index=position
+                    )
+                )
+                continue
+            algorithm = str(sweep.algorithm)
+            table = suite.algorithms.get(algorithm)  # an algorithm not in the suite: refused in expand_cells
+            given = {**(table.hyperparameters if table is not None else {}), sweep.key: value}
+            configs.append(
+                AgentConfiguration(
+                    entry.name,
+                    label,
+                    dict(entry.params),
+                    swept,
+                    training,
+                    index,
+                    evaluation,
+                    hyperparameters={algorithm: given},
+                    algorithm=algorithm,
+                    value_index=position,
+                )
+            )
     return configs

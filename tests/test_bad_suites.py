@@ -118,7 +118,7 @@ CASES: dict[str, Bad] = {
     "missing-suite-name": bad(suite(meta="[suite]\n"), "suite.name: required key is missing"),
     "missing-agents": bad(suite(agents=""), "agents: required key is missing"),
     "missing-algorithms": bad(suite(algorithms=""), "algorithms: required key is missing"),
-    "missing-training": bad(suite(training=""), "training: required key is missing"),
+    "missing-training": bad(suite(training=""), "the suite has no [training] table, but algorithm"),
     "missing-training-steps": bad(
         suite(training="[training]\ncheckpoints = 3\n"), "training.steps: required"
     ),
@@ -204,8 +204,11 @@ CASES: dict[str, Bad] = {
     "range-evaluation-seed-1e23": bad(
         suite(evaluation=EVALUATION + "seed = 100000000000000000000000\n"), "evaluation.seed", "2147483647"
     ),
-    "range-training-steps-zero": bad(
-        replaced("steps = 300", "steps = 0"), "training.steps: Input should be greater than 0"
+    "range-training-steps-negative": bad(
+        replaced("steps = 300", "steps = -1"), "training.steps: Input should be greater than or equal to 0"
+    ),
+    "range-training-steps-zero-for-a-learner": bad(
+        suite(training="[training]\nsteps = 0\n"), "training.steps: 0 (no training), but algorithm"
     ),
     "range-training-steps-huge": bad(
         replaced("steps = 300", "steps = 10_000_000_000"),
@@ -390,7 +393,7 @@ CASES: dict[str, Bad] = {
     # ---- profiles, validated whichever is selected
     "profile-seeds-bool": bad(suite(profiles="[profiles.smoke]\nseeds = true\n"), "profiles.smoke.seeds"),
     "profile-training-steps-zero": bad(
-        suite(profiles="[profiles.paper]\ntraining = { steps = 0 }\n"), "profiles.paper.training.steps"
+        suite(profiles="[profiles.paper]\ntraining = { steps = -1 }\n"), "profiles.paper.training.steps"
     ),
     "profile-training-device": bad(
         suite(profiles="[profiles.smoke]\ntraining = { device = 'bogus:0' }\n"),

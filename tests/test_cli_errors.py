@@ -75,12 +75,15 @@ def test_unknown_key_and_wrong_type(tmp_path):
     assert_user_error(run_cli("validate", str(path)), "training.steps: Input should be a valid integer")
 
 
-@pytest.mark.parametrize("steps", [0, -100])
-def test_non_positive_budget(tmp_path, steps):
-    assert_user_error(
-        run_cli("run", str(suite_file(tmp_path, steps=steps))),
-        "training.steps: Input should be greater than 0",
-    )
+@pytest.mark.parametrize(
+    ("steps", "message"),
+    [
+        (0, "training.steps: 0 (no training), but algorithm"),  # 0 is for controllers alone
+        (-100, "training.steps: Input should be greater than or equal to 0"),
+    ],
+)
+def test_non_positive_budget(tmp_path, steps, message):
+    assert_user_error(run_cli("run", str(suite_file(tmp_path, steps=steps))), message)
 
 
 def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):

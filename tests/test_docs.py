@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import sys
 from dataclasses import dataclass
@@ -428,3 +429,90 @@ def test_no_source_file_cites_a_file_users_do_not_have():
                 if re.search(r"DESIGN(\.md)?\s*§|DESIGN\.md|\.\./shared|reference/[a-z_]+\.md", text):
                     cited.append(str(path.relative_to(REPO)))
     assert not cited, f"these cite files outside the repository: {cited}"
+
+
+def _contract_rows(marker: str) -> list[str]:
+    """The member names of the table between ``<!-- marker:start/end -->`` in docs/plugins.md."""
+    table = _between((REPO / "docs" / "plugins.md").read_text(encoding="utf-8"), marker)
+    return [
+        re.match(r"\| `([a-z_0-9]+)", line).group(1) for line in table.splitlines() if line.startswith("| `")
+    ]
+
+
+def _protocol_members(protocol: type) -> set[str]:
+    """The members a class must have to follow ``protocol``: its methods and annotated attributes."""
+    methods = {n for n, v in vars(protocol).items() if callable(v) and not n.startswith("_")}
+    return methods | set(getattr(protocol, "__annotations__", {}))
+
+
+def test_the_algorithm_and_policy_tables_of_docs_plugins_md_are_synbench_api():
+    """Every required member (the protocols) and every optional one (the api's lists), once, in order."""
+    from synbench import api
+
+    algorithm_rows = _contract_rows("algorithm-contract")
+    required = [r for r in algorithm_rows if r not in api.ALGORITHM_OPTIONS]
+    assert set(required) == _protocol_members(api.Algorithm)
+    assert [r for r in algorithm_rows if r in api.ALGORITHM_OPTIONS] == list(api.ALGORITHM_OPTIONS)
+    assert len(algorithm_rows) == len(set(algorithm_rows))
+    policy_rows = _contract_rows("policy-contract")
+    assert set(policy_rows) - set(api.POLICY_HOOKS) == _protocol_members(api.Policy)
+    assert [r for r in policy_rows if r in api.POLICY_HOOKS] == list(api.POLICY_HOOKS)
+    source = Path(api.__file__).read_text(encoding="utf-8")
+    for name in (*api.ALGORITHM_OPTIONS, *api.POLICY_HOOKS):  # the api module documents each one too
+        assert f"``{name}" in source, name
+
+
+def test_the_synergy_controller_of_docs_plugins_md_passes_the_conformance_check():
+    from synbench import InvalidParameterError
+    from synbench.plugins import create_plugin_manager
+    from synbench.testing import FakeAgent, check_algorithm
+
+    controller = _plugin_example("synergy-controller")["SynergyController"]()
+    plugins = create_plugin_manager()
+    for name, params in (("arm3d", {"dof": 7, "task": "circle"}), ("arm2d", {"dof": 4})):
+        agent = plugins.agents.get(name)
+        hyper = {"synergies": 3}
+        assert check_algorithm(controller, agent, params, hyperparameters=hyper) == [0]
+        env = agent.make_env(params)
+        try:
+            with pytest.raises(InvalidParameterError, match="9 synergies need as many joints") as refused:
+                controller.check_hyperparameters(agent.info(params), env, {"synergies": 9, "amplitude": 0.5})
+        finally:
+            env.close()
+        assert refused.value.key == ("synergies",)
+    fake = FakeAgent()  # no MuJoCo clock: refused, with the reason
+    env = fake.make_env({"joints": 3})
+    assert "env.unwrapped.data.time" in controller.incompatibility(fake.info({"joints": 3}), env)
+
+
+def test_the_synergy_controller_runs_as_a_third_party_plugin_with_its_sweep_validated(tmp_path):
+    """Installed as a distribution of its own, from the docs' code alone: a suite without [training]."""
+    from conftest import make_plugin_dist
+
+    text = (REPO / "docs" / "plugins.md").read_text(encoding="utf-8")
+    code = re.search(r"<!-- plugin-example: synergy-controller -->\n```python\n(.*?)```", text, re.S).group(1)
+    module = code + "\n\nfrom synbench import hookimpl\n\n\n@hookimpl\ndef register_algorithms(register):\n"
+    module += "    register(SynergyController())\n"
+    site = make_plugin_dist(
+        tmp_path / "site", "synergy-controller", {"synergy_ctrl": module}, {"sc": "synergy_ctrl"}
+    )
+    suite = tmp_path / "synergies.toml"
+    suite.write_text(
+        'seeds = 1\n[suite]\nname = "synergies"\ndescription = "a known number of synergies"\n'
+        '[[agents]]\nname = "arm3d"\nlabel = "Arm"\nparams = { dof = 7, task = "circle" }\n'
+        'sweep = { hyperparameter = "synergy-controller.synergies", values = [1, 3, 9] }\n'
+        "[algorithms.synergy-controller]\n[evaluation]\nrollouts = 6\nsteps = 720\n"
+    )
+    refused = run_cli("validate", str(suite), pythonpath=site)
+    assert refused.returncode == 2, refused.stderr
+    assert (
+        "agents[0].sweep.values[2] (synergy-controller.synergies = 9): 9 synergies need as many"
+        in refused.stderr
+    )
+    suite.write_text(suite.read_text().replace("[1, 3, 9]", "[1, 3]"))
+    out = tmp_path / "out"
+    ran = run_cli("run", str(suite), "--out", str(out), "-q", pythonpath=site)
+    assert ran.returncode == 0, ran.stderr
+    report = json.loads(run_cli("report", str(out), "--format", "json", pythonpath=site).stdout)
+    counts = {c["sweep"][1]: c["run_metrics"]["synergy_count"] for c in report["cells"]}
+    assert counts == {1: 1, 3: 3}  # the spatial synergy count finds the controller's K

@@ -63,17 +63,21 @@ def test_unknown_key_names_the_key_path():
 def test_wrong_type_and_non_positive_budget():
     with pytest.raises(SuiteError, match=r"training\.steps: Input should be a valid integer.*'many'"):
         parse_suite({**MINIMAL, "training": {"steps": "many"}}, "s.toml")
-    for bad in (0, -5):
-        with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than 0"):
-            parse_suite({**MINIMAL, "training": {"steps": bad}}, "s.toml")
+    with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than or equal to 0"):
+        parse_suite({**MINIMAL, "training": {"steps": -5}}, "s.toml")
+    with pytest.raises(SuiteError, match=r"training: steps = 0 \(no training\) has one checkpoint"):
+        parse_suite({**MINIMAL, "training": {"steps": 0, "checkpoints": 3}}, "s.toml")
+    assert parse_suite({**MINIMAL, "training": {"steps": 0}}, "s.toml").training.schedule() == (0,)
     with pytest.raises(SuiteError, match=r"evaluation\.rollouts: Input should be greater than or equal to 2"):
         parse_suite({**MINIMAL, "evaluation": {"rollouts": 1}}, "s.toml")
 
 
-def test_missing_required_key():
+def test_a_suite_without_training_has_a_budget_of_zero_steps():
+    """Valid for controllers alone; expand_cells refuses it for an algorithm that trains."""
     raw = {k: v for k, v in MINIMAL.items() if k != "training"}
-    with pytest.raises(SuiteError, match=r"s\.toml: training: required key is missing"):
-        parse_suite(raw, "s.toml")
+    suite = parse_suite(raw, "s.toml")
+    assert (suite.training.steps, suite.training.schedule()) == (0, (0,))
+    assert "training" not in suite.model_fields_set
 
 
 def test_profiles_override_and_unknown_profiles_are_named():
@@ -85,8 +89,8 @@ def test_profiles_override_and_unknown_profiles_are_named():
     bad = {**MINIMAL, "profiles": {"smoke": {"trainin": {}}}}
     with pytest.raises(SuiteError, match=r"profiles\.smoke\.trainin: unknown key"):
         parse_suite(bad, "s.toml", "smoke")
-    bad = {**MINIMAL, "profiles": {"smoke": {"training": {"steps": 0}}}}
-    with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than 0"):
+    bad = {**MINIMAL, "profiles": {"smoke": {"training": {"steps": -1}}}}
+    with pytest.raises(SuiteError, match=r"training\.steps: Input should be greater than or equal to 0"):
         parse_suite(bad, "s.toml", "smoke")
 
 

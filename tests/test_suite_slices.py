@@ -78,7 +78,7 @@ def test_profile_training_applies_to_every_entry_and_agents_training_to_some():
     "agents, profiles, words",
     [
         ({1: {"training": {"stepz": 5}}}, {}, "t.toml: agents[1].training.stepz: unknown key"),
-        ({1: {"training": {"steps": -1}}}, {}, "agents[1].training.steps: Input should be greater than 0"),
+        ({1: {"training": {"steps": -1}}}, {}, "agents[1].training.steps: Input should be greater than"),
         ({1: {"training": {"checkpoints": 3, "checkpoint_every": 5}}}, {}, "not both"),
         (
             {1: {"training": {"checkpoint_every": 5000}}},

@@ -97,6 +97,47 @@ class PolicySwap(FakeAlgorithm):
         super().train(context)
 
 
+class CountsItsCalls(ScriptedPolicy):
+    """Time-driven the wrong way: counts its own act calls instead of reading the env's time."""
+
+    calls = 0
+
+    def act(self, observation):
+        self.calls += 1
+        return super().act(observation) * (1.0 - 0.01 * self.calls)
+
+
+class CarriesStateAcrossRollouts(ScriptedPolicy):
+    """Resets nothing when a rollout starts: its gain drifts from rollout to rollout."""
+
+    rollouts = 0
+
+    def start_rollout(self, rollout):
+        self.rollouts += 1
+
+    def act(self, observation):
+        return super().act(observation) * (1.0 - 0.01 * self.rollouts)
+
+
+class PerRolloutPhase(ScriptedPolicy):
+    """Pure: its action depends on the observation and the rollout it was told of (seed), nothing else."""
+
+    gain = 1.0
+
+    def start_rollout(self, rollout):
+        self.gain = 1.0 - 0.05 * (rollout.seed % 3)
+
+    def act(self, observation):
+        return super().act(observation) * self.gain
+
+
+class WrongRows(ScriptedPolicy):
+    """An act_batch whose rows are not act's (a batched path with another gain)."""
+
+    def act_batch(self, observations):
+        return np.stack([0.5 * self.act(o) for o in observations])
+
+
 class SkipsACheckpoint(FakeAlgorithm):
     def train(self, context):
         context.checkpoints = context.checkpoints[1:]
@@ -124,6 +165,35 @@ def test_check_algorithm_passes_for_a_correct_algorithm():
 def test_check_algorithm_catches_broken_algorithms(algorithm, message):
     with pytest.raises(AssertionError, match=message):
         check_algorithm(algorithm, checkpoints=(10, 20))
+
+
+@pytest.mark.parametrize(
+    ("policy_class", "message"),
+    [
+        (
+            CountsItsCalls,
+            r"act returned .* and then .* for the same observation in the same state: act must be",
+        ),
+        (
+            CarriesStateAcrossRollouts,
+            r"rollout 0 started again acts differently at step \d .*: act must be a pure",
+        ),
+        (WrongRows, r"act_batch row 0 is .* at step \d, but rollout 0's act gave"),
+    ],
+)
+def test_check_algorithm_names_the_policy_rule_a_policy_breaks(policy_class, message):
+    with pytest.raises(AssertionError, match=message):
+        check_algorithm(PolicySwap(policy_class), checkpoints=(10, 20))
+
+
+def test_a_policy_that_acts_on_the_rollout_it_was_told_of_keeps_the_contract():
+    assert check_algorithm(PolicySwap(PerRolloutPhase), checkpoints=(10, 20)) == [10, 20]
+
+
+def test_the_fake_env_is_shaped_like_a_real_gymnasium_env():
+    env = FakeEnv()
+    assert env.unwrapped is env and env.spec is None and env.render_mode is None
+    assert isinstance(env.metadata, dict) and env.np_random is not None
 
 
 def test_check_algorithm_on_real_sb3_sac_and_halfcheetah():

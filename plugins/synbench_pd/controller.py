@@ -47,6 +47,7 @@ from synbench import (
     AgentInfo,
     AlgorithmBase,
     MissingCapability,
+    RolloutStart,
     SynbenchError,
     TaskJacobian,
     TrackedPoint,
@@ -183,7 +184,12 @@ def pd_torque(
 
 
 class PDPolicy:
-    """Reads the plant's state (``observe_env``) and applies :func:`pd_torque` as actuator control.
+    """Reads the plant's state and applies :func:`pd_torque` as actuator control.
+
+    Bound to each rollout's env by ``start_rollout`` (synbench's rollout hook; ``observe_env``, the older
+    one, binds the same way, for callers that only have an env). Because the hook names the rollout, the
+    controller also runs in lockstep collection (``evaluation.batched_rollouts``): ``act_batch`` computes
+    row b from rollout b's env, with the same arithmetic as ``act``, so both modes give the same rollouts.
 
     Attributes:
         scale: the factor applied to the given gains (:func:`gain_scale` with ``fit_actuators``, else 1),
@@ -195,9 +201,16 @@ class PDPolicy:
         self.fit_actuators = bool(gains.get("fit_actuators", True))
         self.scale = 1.0
         self._plant: tuple[TrackedPoint, TaskJacobian, ActuatedJoints] | None = None
+        self._rollouts: dict[int, tuple[Any, ...]] = {}
+        """Rollout index → its binding (plant, scale, low, high), for ``act_batch``."""
+
+    def start_rollout(self, rollout: RolloutStart) -> None:
+        """Bind to the rollout's env before its first action (and remember it as row ``rollout.index``)."""
+        self.observe_env(rollout.env)
+        self._rollouts[rollout.index] = (self._plant, self.scale, self._low, self._high)
 
     def observe_env(self, env: Any) -> None:
-        """Bind to the evaluation env (called after each reset): read its capabilities, fit the gains.
+        """Bind to the evaluation env (after its reset): read its capabilities, fit the gains.
 
         Raises:
             MissingCapability: the env lacks one of :data:`NEEDS`.
@@ -206,6 +219,16 @@ class PDPolicy:
         self.scale = gain_scale(self._plant[2]) if self.fit_actuators else 1.0
         space = env.action_space
         self._low, self._high = np.asarray(space.low, float), np.asarray(space.high, float)
+
+    def act_batch(self, observations: np.ndarray) -> np.ndarray:
+        """Row b's control from rollout b's env (bound by ``start_rollout``), shape (B, J)."""
+        rows = []
+        for index in range(len(observations)):
+            if index not in self._rollouts:
+                raise SynbenchError(f"the pd policy has no env for row {index}: call start_rollout first")
+            self._plant, self.scale, self._low, self._high = self._rollouts[index]
+            rows.append(self.act(observations[index]))
+        return np.stack(rows)
 
     def torque(self) -> np.ndarray:
         """The PD torques for the bound env's current state, shape (J,), N·m."""

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -33,6 +34,7 @@ from synbench import (
     AgentInfo,
     AlgorithmBase,
     CheckpointCallback,
+    InvalidParameterError,
     SynbenchError,
     TrainContext,
     continuous_action_problem,
@@ -177,6 +179,33 @@ class SACTraining(SB3APIAlgorithm):
 
     model_class: ClassVar[str] = "SAC"
     passed_through: ClassVar[tuple[str, ...]] = (*OFF_POLICY_KEYS, "ent_coef", "target_entropy")
+
+    def check_hyperparameters(
+        self, agent: AgentInfo, env: gymnasium.Env, hyperparameters: dict[str, Any]
+    ) -> None:
+        """Refuse, before anything trains, a target entropy that no policy on this agent can reach.
+
+        SAC's squashed Gaussian lives in the normalised action box (-1, 1)^A, whose largest differential
+        entropy is the uniform distribution's, A·ln 2 nats. With a learned α (``ent_coef`` 'auto…') and
+        ``target_entropy`` above that, the temperature loss pushes α up at every gradient step, without
+        bound, and training drowns in entropy; a fixed α ignores ``target_entropy``.
+
+        Raises:
+            InvalidParameterError: at key ``target_entropy``, naming the agent's bound.
+        """
+        target = hyperparameters.get("target_entropy", "auto")
+        if target == "auto" or not str(hyperparameters.get("ent_coef", "auto")).startswith("auto"):
+            return
+        actions = int(np.prod(env.action_space.shape))
+        ceiling = actions * math.log(2.0)
+        if float(target) > ceiling:
+            raise InvalidParameterError(
+                f"{target!r} exceeds the largest entropy a policy on the {actions} actions of agent "
+                f"'{agent.name}' can have ({actions}·ln 2 = {ceiling:.3g} nats, the uniform distribution's), "
+                f"so the learned α would grow without bound; give a target <= {ceiling:.3g} ('auto' is "
+                f"−{actions}), or a fixed ent_coef",
+                key=("target_entropy",),
+            )
 
 
 class TD3Training(SB3APIAlgorithm):

@@ -11,11 +11,137 @@ import numpy as np
 
 from synbench.api import (
     AgentInfo,
+    RolloutStart,
     TrainContext,
     resolve_parameters,
 )
 from synbench.errors import InvalidParameterError
 from synbench.testing.fakes import FakeAgent
+
+PURITY_RULE = (
+    "act must be a pure function of the observation, the state of the env it observes and the rollout it "
+    'was told of (synbench.Policy; docs/plugins.md, "Policies"): no count of its own calls, no clock'
+)
+"""The rule of the policy contract that :func:`check_algorithm` names when a policy breaks it."""
+
+PROBE_SEEDS = (0, 1)
+"""The reset seeds of the probe rollouts (rollout index i resets with ``PROBE_SEEDS[i]``)."""
+
+PROBE_STEPS = 3
+"""Env steps each probe rollout takes with the policy's own actions."""
+
+
+def tell_rollout(policy: Any, index: int, seed: int, env: Any, rollouts: int) -> None:
+    """Call the policy's rollout hook as the collector does: ``start_rollout``, else ``observe_env``."""
+    start = getattr(policy, "start_rollout", None)
+    if callable(start):
+        start(RolloutStart(index, seed, env, rollouts))
+        return
+    observe = getattr(policy, "observe_env", None)
+    if callable(observe):
+        observe(env)
+
+
+def _check_action(action: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], where: str) -> None:
+    """One action: of shape (A,), finite, inside the action bounds."""
+    low, high = bounds
+    assert action.shape == low.shape, f"{where}: policy returned shape {action.shape}, expected {low.shape}"
+    assert np.all(np.isfinite(action)), f"{where}: policy returned a non-finite action {action}"
+    assert np.all(action >= low - 1e-6) and np.all(action <= high + 1e-6), (
+        f"{where}: policy returned {action} outside the action bounds [{low}, {high}]"
+    )
+
+
+def _probe_rollout(
+    policy: Any, env: Any, index: int, where: str, bounds: tuple[np.ndarray, np.ndarray]
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Reset ``env``, tell the policy, and act for :data:`PROBE_STEPS` steps; each ``act`` is asked twice.
+
+    Returns:
+        The observations and the actions of the rollout, step by step.
+    """
+    seed = PROBE_SEEDS[index]
+    obs = np.asarray(env.reset(seed=seed)[0])
+    tell_rollout(policy, index, seed, env, len(PROBE_SEEDS))
+    observations, actions = [], []
+    for step in range(PROBE_STEPS):
+        action = np.asarray(policy.act(obs), dtype=float)
+        _check_action(action, bounds, where)
+        again = np.asarray(policy.act(obs), dtype=float)
+        assert np.array_equal(action, again), (
+            f"{where}: rollout {index}, step {step}: act returned {action} and then {again} for the same "
+            f"observation in the same state: {PURITY_RULE}"
+        )
+        observations.append(obs)
+        actions.append(action)
+        obs = np.asarray(env.step(action)[0])
+    return observations, actions
+
+
+def _check_policy(
+    algorithm: Any, agent: Any, params: Mapping[str, Any], policy: Any, probe: Any, step: int, bounds: tuple
+) -> list[np.ndarray]:
+    """The policy contract at one checkpoint (shape, bounds, purity, lockstep); the first observations."""
+    where = f"algorithm '{algorithm.name}', checkpoint at {step} env steps"
+    low, high = bounds
+    firsts, sequences = [], []
+    for index in range(len(PROBE_SEEDS)):
+        observations, actions = _probe_rollout(policy, probe, index, where, bounds)
+        firsts.append(observations[0])
+        sequences.append(actions)
+    for index in range(len(PROBE_SEEDS)):  # the same rollout again: nothing of the earlier calls remains
+        _, replayed = _probe_rollout(policy, probe, index, where, bounds)
+        for t, (first, second) in enumerate(zip(sequences[index], replayed, strict=True)):
+            assert np.array_equal(first, second), (
+                f"{where}: rollout {index} started again acts differently at step {t} ({first}, then "
+                f"{second}): {PURITY_RULE}"
+            )
+    _check_lockstep(policy, agent, params, where, sequences)
+    if getattr(algorithm, "stochastic_policy", False):
+        for index, obs in enumerate(firsts):
+            probe.reset(seed=PROBE_SEEDS[index])
+            tell_rollout(policy, index, PROBE_SEEDS[index], probe, len(PROBE_SEEDS))
+            _check_sampling(where, policy, obs, sequences[index][0], low, high)
+    return firsts
+
+
+def _check_lockstep(
+    policy: Any, agent: Any, params: Mapping[str, Any], where: str, sequences: list[list[np.ndarray]]
+) -> None:
+    """``act_batch`` of a policy the collector would run in lockstep: row b acts as rollout b's ``act``.
+
+    The probe rollouts are run again in lockstep, on one env each, for :data:`PROBE_STEPS` steps; every
+    row must match the action ``act`` gave that rollout at that step (within 1e-5).
+    """
+    batch = getattr(policy, "act_batch", None)
+    if not callable(batch):
+        return
+    observes_only = not callable(getattr(policy, "start_rollout", None))
+    if observes_only and callable(getattr(policy, "observe_env", None)):
+        return  # collected one rollout after the other (api.Policy)
+    envs = [agent.make_env(params) for _ in PROBE_SEEDS]
+    try:
+        observations = [
+            np.asarray(env.reset(seed=seed)[0]) for env, seed in zip(envs, PROBE_SEEDS, strict=True)
+        ]
+        for index, env in enumerate(envs):
+            tell_rollout(policy, index, PROBE_SEEDS[index], env, len(PROBE_SEEDS))
+        for step in range(PROBE_STEPS):
+            rows = np.asarray(batch(np.stack(observations)), dtype=float)
+            assert rows.shape == (len(PROBE_SEEDS), *sequences[0][0].shape), (
+                f"{where}: act_batch gave shape {rows.shape}"
+            )
+            for index, row in enumerate(rows):
+                first = sequences[index][step]
+                assert np.allclose(row, first, rtol=0.0, atol=1e-5), (
+                    f"{where}: act_batch row {index} is {row} at step {step}, but rollout {index}'s act gave "
+                    f"{first}: row b must act as act does for rollout b (lockstep collection, "
+                    "evaluation.batched_rollouts)"
+                )
+                observations[index] = np.asarray(envs[index].step(row)[0])
+    finally:
+        for env in envs:
+            env.close()
 
 
 def _check_reload(
@@ -46,7 +172,10 @@ def _check_reload(
     assert recorded is None or recorded == step, (
         f"{where}: the loaded file records step {recorded}, not {step}"
     )
-    for obs in states:
+    for index, obs in enumerate(states):
+        env.reset(seed=PROBE_SEEDS[index])
+        tell_rollout(policy, index, PROBE_SEEDS[index], env, len(PROBE_SEEDS))
+        tell_rollout(loaded, index, PROBE_SEEDS[index], env, len(PROBE_SEEDS))
         a, b = np.asarray(policy.act(obs), float), np.asarray(loaded.act(obs), float)
         assert np.allclose(a, b, rtol=0.0, atol=1e-6), (
             f"{where}: the policy loaded from {saved.name} acts differently: {b} instead of {a}"
@@ -99,7 +228,12 @@ def check_algorithm(
     Trains ``algorithm`` on ``agent`` (default :class:`FakeAgent`) for ``checkpoints[-1]`` env steps and
     checks: hyperparameters resolve and unknown ones are refused; ``on_checkpoint`` is called exactly at
     the requested env steps (once, at step 0, for an algorithm with ``needs_training = False``); every
-    policy returns, deterministically, a finite action of shape (A,) inside the action bounds; for an
+    policy returns a finite action of shape (A,) inside the action bounds and keeps the policy contract
+    (:data:`PURITY_RULE`): on two probe rollouts of :data:`PROBE_STEPS` steps (reset seeds
+    :data:`PROBE_SEEDS`, its ``start_rollout`` or ``observe_env`` hook told as the collector tells it),
+    ``act`` asked twice at every step gives the same action, and each rollout started again gives the
+    same actions; a policy the collector would run in lockstep has an ``act_batch`` whose row b acts as
+    rollout b's ``act`` (within 1e-5); for an
     algorithm that declares ``stochastic_policy``, that its policies sample (``sample``, ``sample_batch``)
     inside the bounds from the given rng only, and tend to ``act`` as the scale goes to 0. For an
     algorithm that loads model files (``load_policy``, ``synbench evaluate``): every checkpoint's saved
@@ -136,32 +270,15 @@ def check_algorithm(
     probe = agent.make_env(resolved)
     reason = algorithm.incompatibility(info, probe)
     assert reason is None, f"algorithm '{algorithm.name}' says it cannot drive agent '{agent.name}': {reason}"
-    low, high = np.asarray(probe.action_space.low, float), np.asarray(probe.action_space.high, float)
-    probe_states = [np.asarray(probe.reset(seed=s)[0]) for s in (0, 1)]
+    bounds = (np.asarray(probe.action_space.low, float), np.asarray(probe.action_space.high, float))
     schedule = tuple(checkpoints) if algorithm.needs_training else (0,)
     seen: list[int] = []
 
     def on_checkpoint(step: int, policy: Any) -> None:
         seen.append(int(step))
-        for seed, obs in zip((0, 1), probe_states, strict=True):
-            probe.reset(seed=seed)
-            if hasattr(policy, "observe_env"):
-                policy.observe_env(probe)
-            action = np.asarray(policy.act(obs), dtype=float)
-            where = f"algorithm '{algorithm.name}', checkpoint at {step} env steps"
-            assert action.shape == low.shape, (
-                f"{where}: policy returned shape {action.shape}, expected {low.shape}"
-            )
-            assert np.all(np.isfinite(action)), f"{where}: policy returned a non-finite action {action}"
-            assert np.all(action >= low - 1e-6) and np.all(action <= high + 1e-6), (
-                f"{where}: policy returned {action} outside the action bounds [{low}, {high}]"
-            )
-            again = np.asarray(policy.act(obs), dtype=float)
-            assert np.array_equal(action, again), f"{where}: policy is not deterministic"
-            if getattr(algorithm, "stochastic_policy", False):
-                _check_sampling(where, policy, obs, action, low, high)
+        firsts = _check_policy(algorithm, agent, resolved, policy, probe, step, bounds)
         if callable(getattr(algorithm, "load_policy", None)):
-            _check_reload(algorithm, info, probe, hyper, step, policy, probe_states, scratch)
+            _check_reload(algorithm, info, probe, hyper, step, policy, firsts, scratch)
 
     scratch = Path(tempfile.mkdtemp(prefix="synbench-check-models-"))
     with tempfile.TemporaryDirectory() as tmp:

@@ -57,10 +57,20 @@ class FakeEnv:
         self.t = 0
         self.q = np.zeros(joints)
 
+    spec = None
+    """No registered Gymnasium id (``gymnasium.Env.spec`` is ``None`` for an env built directly)."""
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - gymnasium.Env's class attribute
+    render_mode = None
+
     @property
     def unwrapped(self) -> FakeEnv:
         """The env itself, as a Gymnasium env without wrappers gives it (``env.unwrapped``)."""
         return self
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The env's Generator, seeded by ``reset(seed=...)`` (as ``gymnasium.Env.np_random``)."""
+        return self._rng
 
     def _obs(self) -> np.ndarray:
         phase = self.omega * self.t * self.dt

@@ -1,0 +1,127 @@
+"""Sweeps over algorithm hyperparameters: configurations, cell ids, validation, slices, reports.
+
+The suite is real (Arm3D with SAC and the PD controller); only the PD sweep is run end to end (no
+training), the rest is planning, which builds the real envs.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from conftest import REPO, run_cli
+
+from synbench.cells import expand_cells
+from synbench.errors import SuiteError, SynbenchError
+from synbench.plugins import create_plugin_manager
+from synbench.selection import select_cells
+from synbench.suite import parse_suite
+
+BASE = {
+    "seeds": 2,
+    "suite": {"name": "sweeps", "description": "hyperparameter sweeps"},
+    "agents": [{"name": "arm3d", "label": "Arm", "params": {"dof": 3, "task": "line"}}],
+    "algorithms": {"sac": {"hyperparameters": {"learning_starts": 100}}, "pd": {}},
+    "training": {"steps": 600, "checkpoint_every": 200},
+    "evaluation": {"rollouts": 3, "steps": 720},
+}
+
+
+def _with_sweep(sweep: dict, label: str | None = "Arm") -> dict:
+    entry = {"name": "arm3d", "params": {"dof": 3, "task": "line"}, "sweep": sweep}
+    if label is not None:
+        entry["label"] = label
+    return {**BASE, "agents": [*BASE["agents"], entry]}
+
+
+def _cells(raw: dict):
+    return expand_cells(parse_suite(raw, "s.toml"), create_plugin_manager())
+
+
+def test_a_hyperparameter_sweep_adds_one_configuration_per_value_running_its_algorithm_only():
+    plain = _cells(BASE)
+    swept = _cells(_with_sweep({"hyperparameter": "sac.ent_coef", "values": [0.01, 0.1]}))
+    assert [c.id for c in swept[: len(plain)]] == [c.id for c in plain]  # unswept cells keep their ids
+    added = swept[len(plain) :]
+    assert [(c.agent_label, c.algorithm, c.seed) for c in added] == [
+        ("Arm[sac.ent_coef=0.01]", "sac", 0),
+        ("Arm[sac.ent_coef=0.01]", "sac", 1),
+        ("Arm[sac.ent_coef=0.1]", "sac", 0),
+        ("Arm[sac.ent_coef=0.1]", "sac", 1),
+    ]
+    assert [c.hyperparameters["ent_coef"] for c in added] == [0.01, 0.01, 0.1, 0.1]
+    assert all(c.hyperparameters["learning_starts"] == 100 for c in added)  # over the suite's table
+    assert [c.sweep for c in added[::2]] == [("sac.ent_coef", 0.01), ("sac.ent_coef", 0.1)]
+    changed = _cells(_with_sweep({"hyperparameter": "sac.ent_coef", "values": [0.01, 0.2]}))
+    ids = {c.id for c in swept}
+    assert [c.id in ids for c in changed[len(plain) :]] == [True, True, False, False]  # a changed value: new
+
+
+def test_a_hyperparameter_sweep_without_a_label_suffixes_the_default_label_and_slices_select_it():
+    cells = _cells(_with_sweep({"hyperparameter": "pd.k", "values": [1500.0, 3000.0]}, label=None))
+    labels = {c.agent_label for c in cells if c.sweep}
+    assert labels == {"arm3d(dof=3,task=line)[pd.k=1500.0]", "arm3d(dof=3,task=line)[pd.k=3000.0]"}
+    assert {c.agent_label for c in select_cells(cells, ["sweep=pd.k"])} == labels
+    chosen = select_cells(cells, ["pd.k=1500"])  # a number matches a number of equal value
+    assert [c.agent_label for c in chosen] == ["arm3d(dof=3,task=line)[pd.k=1500.0]"] * 2
+    assert len(select_cells(cells, ["pd.k=3000"])) == 4  # the unswept pd cells have k = 3000 too
+    with pytest.raises(SynbenchError, match=r"sac\.ent_coef takes 'auto' in this suite"):
+        select_cells(cells, ["sac.ent_coef=0.5"])
+
+
+@pytest.mark.parametrize(
+    ("sweep", "message"),
+    [
+        (
+            {"hyperparameter": "td3.tau", "values": [0.01]},
+            r"agents\[1\]\.sweep\.hyperparameter: algorithm 'td3' is not listed in the suite's",
+        ),
+        (
+            {"hyperparameter": "sac.ent_coeff", "values": [0.01]},
+            r"agents\[1\]\.sweep\.hyperparameter: algorithm 'sac' has no hyperparameter 'ent_coeff'.*Did you "
+            r"mean 'ent_coef'\?",
+        ),
+        (
+            {"hyperparameter": "sac.ent_coef", "values": [0.01, -1.0]},
+            r"agents\[1\]\.sweep\.values\[1\] \(sac\.ent_coef = -1\.0\): algorithm 'sac': invalid value",
+        ),
+        (
+            {"hyperparameter": "sac.target_entropy", "values": [-3.0, 5.0]},
+            r"agents\[1\]\.sweep\.values\[1\] \(sac\.target_entropy = 5\.0\): 5\.0 exceeds the largest",
+        ),
+        ({"param": "dof", "hyperparameter": "sac.tau", "values": [1]}, r"give either 'param'.*exactly one"),
+        (
+            {"hyperparameter": "ent_coef", "values": [1]},
+            r"sweep\.hyperparameter: String should match pattern",
+        ),
+    ],
+)
+def test_a_bad_hyperparameter_sweep_is_refused_at_its_key_path(sweep, message):
+    with pytest.raises(SuiteError, match=message):
+        _cells(_with_sweep(sweep))
+
+
+def test_the_suites_own_target_entropy_is_refused_with_its_key_path():
+    raw = {**BASE, "algorithms": {"sac": {"hyperparameters": {"target_entropy": 3.0}}}}
+    with pytest.raises(SuiteError, match=r"s\.toml: algorithms\.sac\.hyperparameters\.target_entropy: 3\.0 "):
+        _cells(raw)
+    fixed = {**BASE, "algorithms": {"sac": {"hyperparameters": {"target_entropy": 3.0, "ent_coef": 0.1}}}}
+    assert _cells(fixed)  # a fixed α ignores the target
+
+
+def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_trend(tmp_path):
+    out = tmp_path / "out"
+    ran = run_cli(
+        "run", str(REPO / "suites" / "temperature.toml"), "--profile", "smoke", "--only", "sweep=pd.k",
+        "--out", str(out), "-q",
+    )  # fmt: skip
+    assert ran.returncode == 0, ran.stderr
+    report = json.loads(run_cli("report", str(out), "--format", "json").stdout)
+    (study,) = [s for s in report["studies"] if s["kind"] == "sweep"]
+    assert study["param"] == "pd.k" and [r["value"] for r in study["rows"]] == [750.0, 1500.0, 3000.0, 6000.0]
+    errors = [r["performance"]["mean"] for r in study["rows"]]
+    assert errors == sorted(errors, reverse=True)  # a stiffer endpoint spring tracks the circle closer
+    (trend,) = [t for t in study["trends"] if t["metric"] == "performance"]
+    assert trend["algorithm"] == "pd" and trend["rho"] == pytest.approx(-1.0, abs=0.05)
+    markdown = run_cli("report", str(out), "--format", "md").stdout
+    assert "RMS error falls along pd.k" in markdown
