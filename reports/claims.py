@@ -198,19 +198,28 @@ def variability(report: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def swept_value(cell: Mapping[str, Any], param: str) -> Any:
+    """The cell's value of ``param``: an agent parameter, or a swept ``<algorithm>.<name>`` hyperparameter."""
+    if param in cell["agent_params"]:
+        return cell["agent_params"][param]
+    sweep = cell.get("sweep")
+    return sweep[1] if sweep and sweep[0] == param else None
+
+
 def sweep_claims(report: Mapping[str, Any], param: str) -> dict[str, Any]:
     """SEA, FSA, performance and its convergence regressed on the swept parameter (least squares, Spearman).
 
+    ``param`` is an agent parameter or a swept algorithm hyperparameter (``sac.ent_coef``).
     ``convergence_steps`` is recomputed from the checkpoints (:func:`convergence_steps`, fraction 0.9).
     """
-    cells = [c for c in finished(report) if param in c["agent_params"]]
+    cells = [c for c in finished(report) if swept_value(c, param) is not None]
     if len(cells) < 3:
         sys.exit(f"claims.py: the store has {len(cells)} finished cells with parameter '{param}'; need >= 3")
     out: dict[str, Any] = {"n_cells": len(cells), "param": param}
     for metric in SWEEP_METRICS:
         values = [(c, _gait_value(c, metric, 0.9)) for c in cells]
         defined = [(c, v) for c, v in values if v is not None]
-        x = np.array([float(c["agent_params"][param]) for c, _ in defined])
+        x = np.array([float(swept_value(c, param)) for c, _ in defined])
         y = [v for _, v in defined]
         if len(defined) < 3 or len(set(x)) < 2:
             continue  # undefined (almost) everywhere: not claimed
@@ -744,7 +753,7 @@ def parser() -> argparse.ArgumentParser:
     """The command line: one subcommand per kind of study."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="kind", required=True)
-    sweep = sub.add_parser("sweep", help="SEA, FSA and performance along a swept agent parameter")
+    sweep = sub.add_parser("sweep", help="SEA, FSA and performance along a swept parameter or hyperparameter")
     sweep.add_argument("store")
     sweep.add_argument("--param", required=True)
     controller = sub.add_parser("controller", help="a controller (no training) vs the trained algorithms")

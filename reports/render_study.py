@@ -49,6 +49,12 @@ class Study:
 
 
 STUDIES: dict[str, Study] = {
+    "temperature": Study(
+        "Arm3D 7-DOF circle: SAC's entropy coefficient α and the PD controller's stiffness k swept",
+        "suites/temperature.toml",
+        ("--profile", "quick"),
+        ("sweep", "--param", "sac.ent_coef"),
+    ),
     "arm3d-torque": Study(
         "Arm3D 7-DOF circle: torque sweep, evaluated with motor noise std 0.02 (SAC, thesis Fig. 3.12)",
         "suites/redundancy.toml",

@@ -67,6 +67,20 @@ def test_a_sweep_regresses_sea_on_the_parameter_as_scipy_does(claims):
     assert (out["flagged_checkpoints"], out["checkpoints"]) == (1, 6)
 
 
+def test_a_sweep_of_an_algorithm_hyperparameter_is_regressed_on_its_swept_value(claims):
+    alpha = [0.01, 0.01, 0.1, 0.1, 1.0, 1.0]
+    sea = [2.0, 2.2, 1.5, 1.1, 0.4, 0.6]
+    cells = [
+        {**_cell("arm", "sac", i % 2, {"dof": 7}, {"sea": s}, [(0, False, {})]), "sweep": ["sac.ent_coef", a]}
+        for i, (a, s) in enumerate(zip(alpha, sea, strict=True))
+    ]
+    cells.append(_cell("arm", "pd", 0, {"dof": 7}, {"sea": 9.0}, [(0, False, {})]))  # not in the sweep
+    out = claims.sweep_claims({"cells": cells}, "sac.ent_coef")
+    assert out["n_cells"] == 6
+    assert out["sea"]["slope"] == pytest.approx(stats.linregress(alpha, sea).slope)
+    assert set(out["sea"]["by_value"]) == {"0.01", "0.1", "1"}
+
+
 def test_a_controller_is_compared_with_each_trained_algorithm_per_agent(claims):
     pd_error = [0.040, 0.041, 0.039]
     sac_error = [0.030, 0.045, 0.038]
