@@ -125,3 +125,9 @@ def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_tr
     assert trend["algorithm"] == "pd" and trend["rho"] == pytest.approx(-1.0, abs=0.05)
     markdown = run_cli("report", str(out), "--format", "md").stdout
     assert "RMS error falls along pd.k" in markdown
+    grid = tmp_path / "grid"
+    robust = run_cli("robustness", str(out), "--out", str(grid), "--protocol", "motor-0.02", "-q")
+    assert robust.returncode == 0, robust.stderr  # the re-evaluated cells keep their hyperparameter sweep
+    claims = json.loads((grid / "robustness.json").read_text())["claims"]
+    (along,) = [c for c in claims if c["label"] == "performance along pd.k (pd)"]
+    assert along["protocols"]["motor-0.02"]["sign"] == -1

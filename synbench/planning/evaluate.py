@@ -168,11 +168,22 @@ def _steps_hint(c: Configured) -> list[int]:
 # --------------------------------------------------------------------------------------------------
 # Cells
 # --------------------------------------------------------------------------------------------------
-def _kept_sweep(sweep: tuple[str, Any] | None, params: dict[str, Any]) -> tuple[str, Any] | None:
-    """A store cell's sweep ``(param, value)``, kept while the evaluated cell has that value of it."""
-    if sweep is None or params.get(sweep[0]) != sweep[1]:
+def _kept_sweep(
+    sweep: tuple[str, Any] | None, params: dict[str, Any], algorithm: str, hyperparameters: dict[str, Any]
+) -> tuple[str, Any] | None:
+    """A store cell's sweep ``(param, value)``, kept while the evaluated cell has that value of it.
+
+    ``param`` is an agent parameter, or a swept hyperparameter ``<algorithm>.<name>`` (kept while the
+    evaluated cell is that algorithm's, with that value).
+    """
+    if sweep is None:
         return None
-    return sweep
+    if sweep[0] in params:
+        return sweep if params[sweep[0]] == sweep[1] else None
+    owner, dot, name = str(sweep[0]).partition(".")
+    if dot and owner == algorithm and hyperparameters.get(name) == sweep[1]:
+        return sweep
+    return None
 
 
 def _cell(c: Configured, suite: Suite, plugins: Plugins, options: EvaluateOptions) -> Cell:
@@ -221,7 +232,8 @@ def _cell(c: Configured, suite: Suite, plugins: Plugins, options: EvaluateOption
         keep_models="none",
         episode_steps=episode_steps,
         evaluated=evaluated,
-        sweep=_kept_sweep(c.run.sweep, params),  # not part of the id: the same cells as before
+        # not part of the id: the same cells as before
+        sweep=_kept_sweep(c.run.sweep, params, c.algorithm, dict(c.hyperparameters)),
     )
 
 
