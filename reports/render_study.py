@@ -46,6 +46,8 @@ class Study:
     run_options: tuple[str, ...] = ("--workers", "2", "--keep-models", "all")
     claims_with: tuple[str, ...] = ()
     """Other studies (slices of the same suite) whose stores join this one's in ``claims.py --with``."""
+    also_swept: tuple[str, ...] = ()
+    """Further sweeps of the study's cells that ``claims.json`` leaves to the report (its sweep trends)."""
 
 
 STUDIES: dict[str, Study] = {
@@ -54,6 +56,7 @@ STUDIES: dict[str, Study] = {
         "suites/temperature.toml",
         ("--profile", "quick"),
         ("sweep", "--param", "sac.ent_coef"),
+        also_swept=("pd.k",),  # the controller's sweep: report.md's trend and robustness.json
     ),
     "arm3d-torque": Study(
         "Arm3D 7-DOF circle: torque sweep, evaluated with motor noise std 0.02 (SAC, thesis Fig. 3.12)",

@@ -114,6 +114,7 @@ STUDY_NAMES = [
     "gait-modes",
     "gait-speed5",
     "gait-springs",
+    "temperature",
 ]
 
 
@@ -138,7 +139,7 @@ def test_every_studys_command_selects_cells_its_claims_can_use(render, name):
     kind, *rest = study.claims_args
     if kind == "sweep":  # every selected cell is swept over the claims' parameter
         param = rest[rest.index("--param") + 1]
-        assert {c.sweep[0] for c in plan.cells if c.sweep} == {param}, name
+        assert {c.sweep[0] for c in plan.cells if c.sweep} == {param, *study.also_swept}, name
     if kind == "gait":
         assert all("gait" in dict(c.agent_params) for c in plan.cells)
 
