@@ -107,6 +107,7 @@ def test_a_report_is_aggregated_per_task_with_directions_and_missing_runs_counte
     assert aggregate_report(_report(), ("nope",), reps=100)["unknown"] == ["nope"]
 
 
+@pytest.mark.slow  # slow set (CI's second step): the shared store's run keeps the default run under 4 min
 @pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
 def test_synbench_aggregate_prints_the_aggregates_of_a_store(arm_pd_smoke_store):
     out = arm_pd_smoke_store
@@ -121,6 +122,10 @@ def test_synbench_aggregate_prints_the_aggregates_of_a_store(arm_pd_smoke_store)
     assert table.returncode == 0 and "IQM" in table.stdout
     markdown = run_cli("report", str(out), "--format", "md")
     assert "## Aggregates across configurations" in markdown.stdout  # two algorithms: the reports show them
+    from synbench_reports.aggregate_views import profile_figure, report_aggregates, sample_efficiency_figure
+
+    result = report_aggregates(json.loads(run_cli("report", str(out), "--format", "json").stdout))
+    assert sample_efficiency_figure(result) is not None and profile_figure(result) is not None  # plot's too
     wrong = run_cli("aggregate", str(out), "--metric", "nope")
     assert wrong.returncode == 2 and "--metric nope: not a run-level metric" in wrong.stderr
 
@@ -143,6 +148,7 @@ def test_the_iqm_is_scipys_trimmed_mean_at_every_size(n):
     )
 
 
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
 @pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
 def test_synbench_plot_writes_the_aggregate_figures_of_a_two_algorithm_store(arm_pd_smoke_store, tmp_path):
     shown = run_cli("plot", str(arm_pd_smoke_store), "--out", str(tmp_path / "figures"))

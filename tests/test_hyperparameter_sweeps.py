@@ -125,6 +125,16 @@ def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_tr
     assert trend["algorithm"] == "pd" and trend["rho"] == pytest.approx(-1.0, abs=0.05)
     markdown = run_cli("report", str(out), "--format", "md").stdout
     assert "RMS error falls along pd.k" in markdown
+
+
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+def test_the_robustness_grid_reads_the_trend_of_a_hyperparameter_sweep(tmp_path):
+    out = tmp_path / "out"
+    ran = run_cli(
+        "run", str(REPO / "suites" / "temperature.toml"), "--profile", "smoke", "--only", "sweep=pd.k",
+        "--out", str(out), "-q",
+    )  # fmt: skip
+    assert ran.returncode == 0, ran.stderr
     grid = tmp_path / "grid"
     robust = run_cli("robustness", str(out), "--out", str(grid), "--protocol", "motor-0.02", "-q")
     assert robust.returncode == 0, robust.stderr  # the re-evaluated cells keep their hyperparameter sweep

@@ -128,6 +128,11 @@ def test_an_evaluated_cell_keeps_its_sweep_while_it_has_that_value():
     """synbench evaluate of a store keeps a cell's sweep, so the evaluated store has trends to compare."""
     from synbench.planning.evaluate import _kept_sweep
 
-    assert _kept_sweep(("torque_scale", 0.5), {"dof": 7, "torque_scale": 0.5}) == ("torque_scale", 0.5)
-    assert _kept_sweep(("torque_scale", 0.5), {"dof": 7, "torque_scale": 1.0}) is None  # --set agent.*
-    assert _kept_sweep(None, {"dof": 7}) is None
+    params, sac = {"dof": 7, "torque_scale": 0.5}, {"ent_coef": 0.2}
+    assert _kept_sweep(("torque_scale", 0.5), params, "sac", sac) == ("torque_scale", 0.5)
+    assert _kept_sweep(("torque_scale", 0.5), {**params, "torque_scale": 1.0}, "sac", sac) is None  # --set
+    assert _kept_sweep(None, params, "sac", sac) is None
+    # a hyperparameter sweep: kept while the cell is that algorithm's, with that value
+    assert _kept_sweep(("sac.ent_coef", 0.2), params, "sac", sac) == ("sac.ent_coef", 0.2)
+    assert _kept_sweep(("sac.ent_coef", 0.2), params, "sac", {"ent_coef": 0.5}) is None
+    assert _kept_sweep(("sac.ent_coef", 0.2), params, "td3", sac) is None

@@ -94,16 +94,24 @@ def test_the_episode_count_passes_everything_through_and_counts_steps_over_all_i
     assert sum(lengths) <= steps and all(length >= 1 for length in lengths)
 
 
-def test_a_logged_sac_run_logs_its_training_and_trains_exactly_as_an_unlogged_one(tmp_path):
+def _sac_runs(tmp_path: Path, logged: bool) -> Path:
     suite = _suite(tmp_path, "sac", "{ learning_starts = 100, batch_size = 32 }")
-    logged, plain = tmp_path / "logged", tmp_path / "plain"
-    ran = run_cli("run", str(suite), "--tensorboard", "--out", str(logged), "-q")
+    out = tmp_path / ("logged" if logged else "plain")
+    ran = run_cli("run", str(suite), *(["--tensorboard"] if logged else []), "--out", str(out), "-q")
     assert ran.returncode == 0, ran.stderr
-    ran = run_cli("run", str(suite), "--out", str(plain), "-q")
-    assert ran.returncode == 0, ran.stderr
+    return out
+
+
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+def test_a_logged_sac_run_trains_exactly_as_an_unlogged_one(tmp_path):
+    logged, plain = _sac_runs(tmp_path, True), _sac_runs(tmp_path, False)
     query = "SELECT step, metric, value FROM checkpoint_metrics ORDER BY step, metric"
     with sqlite3.connect(logged / "synbench.db") as a, sqlite3.connect(plain / "synbench.db") as b:
         assert a.execute(query).fetchall() == b.execute(query).fetchall()  # same training, bit for bit
+
+
+def test_a_logged_sac_run_logs_its_episodes_losses_and_train_seconds(tmp_path):
+    logged = _sac_runs(tmp_path, True)
     scalars = _scalars(logged / "tensorboard")
     episodes = scalars[EPISODE_RETURN]
     assert len(episodes) >= 5 and all(0 < step <= 600 for step, _ in episodes)
@@ -111,7 +119,7 @@ def test_a_logged_sac_run_logs_its_training_and_trains_exactly_as_an_unlogged_on
     for tag in ("train/actor_loss", "train/critic_loss", "train/ent_coef"):
         assert tag in scalars and all(100 <= step <= 600 for step, _ in scalars[tag])  # after learning_starts
     assert [step for step, _ in scalars["time/train_seconds"]] == [300, 600]
-    store = Store.open(plain)
+    store = Store.open(logged)
     (cell,) = store.cells()
     seconds = [c["train_seconds"] for c in store.checkpoints(cell["id"])]
     assert len(seconds) == 2 and all(s > 0 for s in seconds)
@@ -120,17 +128,22 @@ def test_a_logged_sac_run_logs_its_training_and_trains_exactly_as_an_unlogged_on
 
 def test_a_logged_ppo_run_logs_its_losses_once_per_iteration(tmp_path):
     suite = _suite(tmp_path, "ppo", "{ num_envs = 2, num_steps_per_env = 50 }")
+    text = suite.read_text().replace("steps = 600", "steps = 300")
+    suite.write_text(text.replace("checkpoint_every = 300", "checkpoint_every = 100"))  # its iterations
     ran = run_cli("run", str(suite), "--tensorboard", "--out", str(tmp_path / "out"), "-q")
     assert ran.returncode == 0, ran.stderr
     scalars = _scalars(tmp_path / "out" / "tensorboard")
     for name in ("value", "surrogate", "entropy"):
-        assert [step for step, _ in scalars[f"train/loss_{name}"]] == [100, 200, 300, 400, 500, 600]
-    assert all(0 < step <= 600 for step, _ in scalars[EPISODE_LENGTH])  # both envs' steps, summed
+        assert [step for step, _ in scalars[f"train/loss_{name}"]] == [100, 200, 300]
+    assert all(0 < step <= 300 for step, _ in scalars[EPISODE_LENGTH])  # both envs' steps, summed
 
 
 def test_a_version_2_store_reads_without_train_seconds_and_migrates(tmp_path):
-    suite = _suite(tmp_path, "sac", "{ learning_starts = 100, batch_size = 32 }")
-    suite.write_text(suite.read_text().replace("steps = 600", "steps = 300"))
+    suite = tmp_path / "pd.toml"  # a controller: no training, the quickest real store
+    suite.write_text(
+        'seeds = 1\n[suite]\nname = "v2"\ndescription = "a store to age"\n[[agents]]\nname = "arm3d"\n'
+        'params = { dof = 3, task = "line" }\n[algorithms.pd]\n[evaluation]\nrollouts = 3\nsteps = 720\n'
+    )
     out = tmp_path / "out"
     ran = run_cli("run", str(suite), "--out", str(out), "-q")
     assert ran.returncode == 0, ran.stderr
