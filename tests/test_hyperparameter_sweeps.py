@@ -109,13 +109,19 @@ def test_the_suites_own_target_entropy_is_refused_with_its_key_path():
     assert _cells(fixed)  # a fixed α ignores the target
 
 
-def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_trend(tmp_path):
+def _pd_sweep(tmp_path):
+    """The temperature suite's controller sweep (smoke profile, no training), run into a new store."""
     out = tmp_path / "out"
     ran = run_cli(
         "run", str(REPO / "suites" / "temperature.toml"), "--profile", "smoke", "--only", "sweep=pd.k",
         "--out", str(out), "-q",
     )  # fmt: skip
     assert ran.returncode == 0, ran.stderr
+    return out
+
+
+def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_trend(tmp_path):
+    out = _pd_sweep(tmp_path)
     report = json.loads(run_cli("report", str(out), "--format", "json").stdout)
     (study,) = [s for s in report["studies"] if s["kind"] == "sweep"]
     assert study["param"] == "pd.k" and [r["value"] for r in study["rows"]] == [750.0, 1500.0, 3000.0, 6000.0]
@@ -129,12 +135,7 @@ def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_tr
 
 @pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
 def test_the_robustness_grid_reads_the_trend_of_a_hyperparameter_sweep(tmp_path):
-    out = tmp_path / "out"
-    ran = run_cli(
-        "run", str(REPO / "suites" / "temperature.toml"), "--profile", "smoke", "--only", "sweep=pd.k",
-        "--out", str(out), "-q",
-    )  # fmt: skip
-    assert ran.returncode == 0, ran.stderr
+    out = _pd_sweep(tmp_path)
     grid = tmp_path / "grid"
     robust = run_cli("robustness", str(out), "--out", str(grid), "--protocol", "motor-0.02", "-q")
     assert robust.returncode == 0, robust.stderr  # the re-evaluated cells keep their hyperparameter sweep

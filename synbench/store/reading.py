@@ -115,10 +115,19 @@ class Store(Database):
         order = cell_ids if cell_ids is not None else sorted(by_id)
         return [by_id[c] for c in order if c in by_id]
 
+    def _has_train_seconds(self) -> bool:
+        """Whether the checkpoints table has ``train_seconds`` (schema 3), asked once per connection."""
+        known = getattr(self, "_train_seconds_column", None)
+        if known is None or known[0] is not self.connection:
+            columns = {r[1] for r in self.connection.execute("PRAGMA table_info(checkpoints)")}
+            known = (self.connection, "train_seconds" in columns)
+            self._train_seconds_column = known
+        return known[1]
+
     def checkpoints(self, cell_id: str) -> list[dict[str, Any]]:
         """A cell's checkpoints in training order, each with its metrics and curves."""
         db = self.connection
-        has_train = "train_seconds" in {r[1] for r in db.execute("PRAGMA table_info(checkpoints)")}
+        has_train = self._has_train_seconds()
         rows = db.execute(
             "SELECT step, window_start, window_length, flagged, flag_reason, rollout_file, model_file, "
             f"eval_seconds, {'train_seconds' if has_train else 'NULL'} FROM checkpoints WHERE cell_id = ? "
