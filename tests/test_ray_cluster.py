@@ -13,6 +13,11 @@ head from its start. Both runs must store every cell exactly once and equal a lo
 
 Skipped, with the reason, where a private mount namespace with a tmpfs cannot be made (not root, no
 ``unshare``, a container without the capability).
+
+Both tests share one cluster and one xdist worker (``pytestmark``): two clusters at once on a 2-core
+runner would compete for its CPUs, and a node is known by its mount namespace's inode number, which the
+kernel reuses once a namespace is gone; each node therefore holds its namespace open (``RayNode.pin``)
+until it is killed, and killing a node twice does nothing the second time.
 """
 
 from __future__ import annotations
@@ -38,6 +43,8 @@ from conftest import REPO, SYNBENCH, make_plugin_dist, run_cli
 from gated_plugin import GATED_PLUGIN
 
 pytest.importorskip("ray")
+
+pytestmark = pytest.mark.xdist_group("ray_cluster")
 
 HANG_GUARD_SECONDS = 300.0
 """Longest wait for any condition (a node up, a cell started, a run ended): a guard against a hang only."""
@@ -164,11 +171,16 @@ def wait_until(
 
 @dataclass
 class RayNode:
-    """One ``ray start --block`` in its own mount namespace; its log in ``log``."""
+    """One ``ray start --block`` in its own mount namespace; its log in ``log``.
+
+    ``pin`` is an open descriptor of that namespace: while it is open the namespace lives on, so no other
+    node's namespace can get its inode number (``namespace``) and be taken for this node's.
+    """
 
     process: subprocess.Popen
     log: Path
     namespace: str
+    pin: int | None = None
 
     def problem(self) -> str | None:
         if self.process.poll() is None:
@@ -187,12 +199,19 @@ class RayNode:
         return pids
 
     def kill(self) -> None:
-        """SIGKILL every process of the node at once (a machine that dies), and wait until none is left."""
+        """SIGKILL every process of the node at once (a machine that dies), and wait until none is left.
+
+        Then the namespace is let go; a second call does nothing (its inode number may be another's now).
+        """
+        if self.pin is None:
+            return
         for pid in self.members():
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
         self.process.wait(timeout=60)
         wait_until(lambda: not [p for p in self.members() if _alive(p)], "the killed node's processes gone")
+        os.close(self.pin)
+        self.pin = None
 
 
 def _alive(pid: int) -> bool:
@@ -222,7 +241,15 @@ def start_node(
     wait_until(
         lambda: process.poll() is not None or _in_own_namespace(process.pid), f"node {name}'s namespace"
     )
-    node.namespace = os.readlink(f"/proc/{process.pid}/ns/mnt")
+    try:
+        pin = os.open(f"/proc/{process.pid}/ns/mnt", os.O_RDONLY)
+    except OSError as error:  # it ended before its namespace was pinned
+        pytest.fail(node.problem() or f"node {name}'s namespace: {error}")
+    node.namespace = os.readlink(f"/proc/self/fd/{pin}")  # the pinned namespace itself, not the pid's now
+    if node.namespace == os.readlink("/proc/self/ns/mnt"):
+        os.close(pin)
+        pytest.fail(node.problem() or f"node {name} is not in a namespace of its own")
+    node.pin = pin
     wait_until(lambda: "Ray runtime started" in log.read_text(), f"node {name} up", node.problem)
     return node
 
