@@ -23,6 +23,7 @@ the same training as an unlogged one (tests/test_training_log.py checks it on SB
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -77,6 +78,9 @@ def episode_statistics(env: Any, log: TrainingLog) -> Any:
     Gymnasium import. At the end of an episode (``terminated`` or ``truncated``) it logs
     ``train/episode_return`` (the sum of the rewards) and ``train/episode_length`` (env steps) at
     ``log.env_steps``, the steps of every env of the log so far.
+
+    An env that refuses new attributes (``__slots__``, a frozen class) is returned as it is, with a
+    warning: its training runs as without ``--tensorboard``, and its episodes are not logged.
     """
     inner_step, inner_reset = env.step, env.reset
     episode = {"return": 0.0, "length": 0}
@@ -97,5 +101,18 @@ def episode_statistics(env: Any, log: TrainingLog) -> Any:
             episode["return"], episode["length"] = 0.0, 0
         return result
 
-    env.step, env.reset = step, reset
+    try:
+        env.step = step
+        try:
+            env.reset = reset
+        except (AttributeError, TypeError):
+            env.step = inner_step  # half a count would log wrong episodes: none
+            raise
+    except (AttributeError, TypeError) as refusal:
+        warnings.warn(
+            f"the training env {type(env).__name__} does not take the episode count ({refusal}): "
+            "its training episodes are not logged",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return env

@@ -94,6 +94,32 @@ def test_the_episode_count_passes_everything_through_and_counts_steps_over_all_i
     assert sum(lengths) <= steps and all(length >= 1 for length in lengths)
 
 
+class _SlottedEnv:
+    """An env of a third party that takes no new attributes (``__slots__``)."""
+
+    __slots__ = ("steps",)
+
+    def __init__(self) -> None:
+        self.steps = 0
+
+    def reset(self, seed=None):
+        self.steps = 0
+        return np.zeros(1), {}
+
+    def step(self, action):
+        self.steps += 1
+        return np.zeros(1), 1.0, False, self.steps == 3, {}
+
+
+def test_an_env_that_takes_no_count_runs_unlogged_with_a_warning():
+    log = TrainingLog()
+    with pytest.warns(RuntimeWarning, match="_SlottedEnv does not take the episode count"):
+        env = episode_statistics(_SlottedEnv(), log)
+    assert type(env) is _SlottedEnv and env.reset()[1] == {}
+    assert [env.step(0)[3] for _ in range(3)] == [False, False, True]
+    assert log.take() == () and log.env_steps == 0
+
+
 def _sac_runs(tmp_path: Path, logged: bool) -> Path:
     suite = _suite(tmp_path, "sac", "{ learning_starts = 100, batch_size = 32 }")
     out = tmp_path / ("logged" if logged else "plain")
