@@ -9,7 +9,7 @@ configuration's env.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,12 +19,31 @@ from synbench.plugins import Plugins
 from synbench.suite import AgentConfiguration, Suite
 
 
+def hyperparameter_location(suite: Suite, config: AgentConfiguration, name: str, key: tuple = ()) -> str:
+    """Where ``name``'s refused hyperparameter ``key`` of a configuration is in the suite file.
+
+    The configuration's sweep value when it sweeps that hyperparameter of ``name`` (or when the refusal
+    names no key: the value is all the configuration changes), else ``algorithms.<name>.hyperparameters``
+    with the key appended.
+    """
+    if config.algorithm == name and config.sweep is not None:
+        swept = config.sweep[0].split(".", 1)[1]
+        if not key or key[0] == swept:
+            at = f"agents[{config.entry}].sweep.values[{config.value_index}]"
+            return f"{suite.source}: {at} ({config.sweep[0]} = {config.sweep[1]!r})"
+    return f"{suite.source}: algorithms.{name}.hyperparameters{key_suffix(key)}"
+
+
 @dataclass(frozen=True)
 class HyperparameterCheck:
-    """The algorithms' ``check_hyperparameters`` on one configuration's env, errors at their key path."""
+    """The algorithms' ``check_hyperparameters`` on one configuration's env, errors at their key path.
+
+    ``locate(name, key)``: where algorithm ``name``'s hyperparameter ``key`` is in the suite file
+    (:func:`hyperparameter_location`).
+    """
 
     hyperparameters: Mapping[str, Mapping[str, Any]]
-    locations: Mapping[str, str]
+    locate: Callable[[str, tuple], str]
     where: str
 
     def run(self, algorithm: Any, name: str, info: AgentInfo, env: Any) -> None:
@@ -39,11 +58,8 @@ class HyperparameterCheck:
         try:
             check(info, env, dict(self.hyperparameters[name]))
         except InvalidParameterError as exc:
-            location = self.locations.get(name, f"algorithms.{name}.hyperparameters")
-            if ".sweep.values[" not in location:
-                location += key_suffix(exc.key)
             configuration = self.where.split(": ", 1)[-1]
-            raise SuiteError(f"{location}: {exc} (with {configuration})") from None
+            raise SuiteError(f"{self.locate(name, exc.key)}: {exc} (with {configuration})") from None
 
 
 def configuration_algorithms(suite: Suite, chosen: Sequence[str], config: AgentConfiguration) -> list[str]:
@@ -70,14 +86,6 @@ def hyper_suffix(config: AgentConfiguration) -> str:
     return f"[{config.sweep[0]}={config.sweep[1]}]"
 
 
-def swept_location(suite: Suite, config: AgentConfiguration) -> str | None:
-    """Where a configuration's own hyperparameter value is in the suite file (``None``: the suite's)."""
-    if config.algorithm is None or config.sweep is None:
-        return None
-    at = f"agents[{config.entry}].sweep.values[{config.value_index}]"
-    return f"{suite.source}: {at} ({config.sweep[0]} = {config.sweep[1]!r})"
-
-
 def configuration_hyperparameters(
     plugins: Plugins, suite: Suite, config: AgentConfiguration, name: str
 ) -> dict[str, Any] | None:
@@ -102,10 +110,4 @@ def configuration_hyperparameters(
     try:
         return algorithm.resolve_hyperparameters(dict(given))
     except InvalidParameterError as exc:
-        if exc.key and exc.key[0] == swept:
-            where = f"{sweep_where}.values[{config.value_index}] ({config.sweep[0]} = {config.sweep[1]!r})"
-        elif exc.key:
-            where = f"{suite.source}: algorithms.{name}.hyperparameters{key_suffix(exc.key)}"
-        else:
-            where = f"{sweep_where}.values[{config.value_index}]"
-        raise SuiteError(f"{where}: {exc}") from None
+        raise SuiteError(f"{hyperparameter_location(suite, config, name, exc.key)}: {exc}") from None

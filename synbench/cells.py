@@ -7,8 +7,9 @@ carries the typed :class:`~synbench.api.EvaluationSettings` and the :class:`Sche
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,9 +19,9 @@ from synbench.algorithm_sweeps import (
     configuration_algorithms,
     configuration_hyperparameters,
     hyper_suffix,
-    swept_location,
+    hyperparameter_location,
 )
-from synbench.api import AgentInfo, Algorithm, EvaluationSettings, WindowSpec, resolve_parameters
+from synbench.api import AgentInfo, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
 from synbench.cell import (
     ADDED_EVALUATION_KEYS,
@@ -31,6 +32,7 @@ from synbench.cell import (
     id_hyperparameters,
     training_payload,
 )
+from synbench.cell_schedules import Schedules, TrainingPlace
 from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError, key_suffix
 from synbench.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.synergy_analysis import window_not_reached
@@ -120,9 +122,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
     """
     chosen = _chosen_algorithms(suite, plugins, algorithms)
     hyperparameters = {name: _resolve_hyperparameters(plugins, suite, name) for name in chosen}
-    schedules = _Schedules(suite, plugins, hyperparameters)
-    for name in chosen:
-        schedules.get(name, suite.training, "training")
+    schedules = Schedules(suite, plugins, hyperparameters)
     _check_metric_names(suite, plugins)
     # what the loop needs from the suite, read once
     suite_training, suite_evaluation = suite.training, suite.evaluation
@@ -144,15 +144,22 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
         _check_sampling(plugins, runs, settings, source)
         own = {name: configuration_hyperparameters(plugins, suite, config, name) for name in runs}
         hyper_for = {name: own[name] or hyperparameters[name] for name in runs}
-        swept_where = swept_location(suite, config)
-        hyper_where = {name: swept_where or f"{source}: algorithms.{name}.hyperparameters" for name in runs}
+        place = TrainingPlace.of(suite, config)
         episode_steps, pairs = check_configuration(
-            plugins, runs, agent, info, params, settings, where, hyper_for, hyper_where
+            plugins,
+            runs,
+            agent,
+            info,
+            params,
+            settings,
+            where,
+            hyper_for,
+            partial(hyperparameter_location, suite, config),
         )
         for algo_name in runs:
             hyper = hyper_for[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)
-            schedule = schedules.get(algo_name, training, f"agents[{config.entry}].training", own[algo_name])
+            schedule = schedules.get(algo_name, training, place, own[algo_name])
             for seed in seeds:
                 # the id hashes the suite's own tables, so ids stay stable however the settings are
                 # represented (an entry's own variability is hashed as part of its evaluation table)
@@ -180,39 +187,13 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                         episode_steps=episode_steps,
                     )
                 )
+    if not cells:
+        raise SuiteError(
+            f"{source}: no cells: the chosen algorithms ({', '.join(chosen)}) run none of the agent "
+            "configurations (each of them sweeps another algorithm's hyperparameter); choose that algorithm "
+            "with --algo, or give the entry an unswept configuration too"
+        )
     return cells
-
-
-class _Schedules:
-    """Each algorithm's :class:`Schedule` per training table, checked once (``schedule_problem``).
-
-    A configuration with its own hyperparameters (a hyperparameter sweep's value) is checked with them.
-    """
-
-    def __init__(self, suite: Suite, plugins: Plugins, hyperparameters: Mapping[str, dict[str, Any]]) -> None:
-        self.suite, self.plugins, self.hyperparameters = suite, plugins, hyperparameters
-        self.known: dict[tuple[str, Training, str], Schedule] = {}
-
-    def get(self, name: str, training: Training, where: str, own: dict[str, Any] | None = None) -> Schedule:
-        hyper = own or self.hyperparameters[name]
-        key = (name, training, json.dumps(hyper, sort_keys=True, default=str))
-        if key not in self.known:
-            algorithm = self.plugins.algorithms.get(name)
-            if algorithm.needs_training and training.steps == 0:
-                if "training" not in self.suite.model_fields_set and where == "training":
-                    raise SuiteError(
-                        f"{self.suite.source}: the suite has no [training] table, but algorithm '{name}' "
-                        "trains; add [training] with steps = <env steps> (a suite of controllers alone, "
-                        "needs_training = false, may leave it out)"
-                    )
-                raise SuiteError(
-                    f"{self.suite.source}: {where}.steps: 0 (no training), but algorithm '{name}' trains "
-                    "(only an algorithm with needs_training = false, a controller, runs without training); "
-                    "give steps > 0, or run the controllers alone (--algo)"
-                )
-            _check_schedule(algorithm, self.suite, name, hyper, training, where)
-            self.known[key] = Schedule.for_algorithm(algorithm, training)
-        return self.known[key]
 
 
 def _check_metric_names(suite: Suite, plugins: Plugins) -> None:
@@ -282,7 +263,7 @@ def check_configuration(
     settings: EvaluationSettings,
     where: str,
     hyperparameters: Mapping[str, Mapping[str, Any]] | None = None,
-    hyper_where: Mapping[str, str] | None = None,
+    locate: Callable[[str, tuple], str] | None = None,
 ) -> tuple[int | None, dict[str, tuple[int, int]]]:
     """Build one env: every algorithm can drive it with its hyperparameters; its episodes reach the window.
 
@@ -296,9 +277,9 @@ def check_configuration(
         where: the configuration's location (``suite.toml: agents[0] ('arm3d')``).
         hyperparameters: algorithm → its resolved hyperparameters for this configuration, for the
             algorithms' optional ``check_hyperparameters(agent, env, hyperparameters)``; ``None``: none.
-        hyper_where: algorithm → where those hyperparameters are in the suite file (``suite.toml:
-            algorithms.sac.hyperparameters``, to which the refused key is appended, or a sweep value's
-            ``suite.toml: agents[0].sweep.values[2]``).
+        locate: ``locate(algorithm, key)`` is where that algorithm's hyperparameter ``key`` is in the
+            suite file (``suite.toml: algorithms.sac.hyperparameters.tau``, or a sweep value's
+            ``suite.toml: agents[0].sweep.values[2] (sac.tau = 0.1)``); ``None``: the algorithm's table.
 
     Returns:
         The env's episode length (:func:`episode_limit`) and the agent's joint pairs as action indices.
@@ -309,8 +290,14 @@ def check_configuration(
     """
     names = list(info.joint_names)
     pairs = {key: (names.index(a), names.index(b)) for key, (a, b) in info.joint_pairs.items()}
-    hyper = HyperparameterCheck(hyperparameters or {}, hyper_where or {}, where)
+    hyper = HyperparameterCheck(hyperparameters or {}, locate or _table_location(where), where)
     return _check_env(plugins, algorithms, agent, info, params, settings, where, hyper), pairs
+
+
+def _table_location(where: str) -> Callable[[str, tuple], str]:
+    """Where an algorithm's hyperparameter is, for a configuration without a sweep of its own."""
+    source = where.split(": ", 1)[0]
+    return lambda name, key: f"{source}: algorithms.{name}.hyperparameters{key_suffix(key)}"
 
 
 def _where(config: AgentConfiguration) -> str:
@@ -338,11 +325,6 @@ def _check_unique(
     key = (config.name, json.dumps(params, sort_keys=True, default=str), training, own)
     if label in labels:
         first, first_key = labels[label]
-        if first_key == key and config.sweep is not None and first == where:
-            raise SuiteError(
-                f"{source}: agents[{config.entry}].sweep.values: the value {config.sweep[1]!r} is given "
-                "twice, so both would be the same cells; remove one of them"
-            )
         if first_key == key:
             raise SuiteError(
                 f"{source}: {where}: repeats {first} (label '{label}', agent '{config.name}' with the same "
@@ -383,25 +365,6 @@ def _resolve_hyperparameters(plugins: Plugins, suite: Suite, algo_name: str) -> 
     except InvalidParameterError as exc:
         path = f"algorithms.{algo_name}.hyperparameters{key_suffix(exc.key)}"
         raise SuiteError(f"{suite.source}: {path}: {exc}") from None
-
-
-def _check_schedule(
-    algorithm: Algorithm,
-    suite: Suite,
-    algo_name: str,
-    hyper: dict[str, Any],
-    training: Training,
-    where: str = "training",
-) -> None:
-    """Ask an algorithm that has constraints on the schedule (e.g. PPO iterations) whether it fits."""
-    problem = getattr(algorithm, "schedule_problem", None)
-    if problem is None or not algorithm.needs_training:
-        return
-    reason = problem(training.schedule(), hyper)
-    if reason:
-        raise SuiteError(
-            f"{suite.source}: {where}: algorithm '{algo_name}' cannot checkpoint on this schedule: {reason}"
-        )
 
 
 def _located(

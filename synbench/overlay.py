@@ -8,9 +8,12 @@ docs/suites.md ("How layers combine"). The rule, key by key of the upper table:
    ``evaluation.window``), which replaces the lower one whole: its other keys depend on its kind (``std``
    for motor noise, ``scale`` for policy sampling, ``length`` for a fixed window), so merging two kinds
    would make a table neither kind has;
-3. and a key of an **exclusive group** (:data:`EXCLUSIVE_KEYS`: a training table's ``checkpoints`` and
+3. a key of an **exclusive group** (:data:`EXCLUSIVE_KEYS`: a training table's ``checkpoints`` and
    ``checkpoint_every``, two ways to give one schedule) removes the lower table's other keys of its group;
-4. anything else (a value, a list, a table over a value) replaces the lower value.
+4. a key at a **clearing value** (:data:`CLEARING_VALUES`: a training table's ``steps = 0``, no
+   training, whose one checkpoint is step 0) removes the lower table's keys that value cannot have
+   (its schedule), unless the upper table gives them itself;
+5. anything else (a value, a list, a table over a value) replaces the lower value.
 
 Pure functions on plain dicts; nothing is validated here (the suite model does that after).
 """
@@ -21,6 +24,8 @@ import copy
 from collections.abc import Mapping
 from typing import Any
 
+from synbench.toml_values import same_value
+
 TAG = "kind"
 """The key that makes a table tagged (rule 2)."""
 
@@ -28,6 +33,11 @@ EXCLUSIVE_KEYS: dict[str, tuple[frozenset[str], ...]] = {
     "training": (frozenset({"checkpoints", "checkpoint_every"}),),
 }
 """Table name → groups of keys of which the upper table's one replaces the lower's others (rule 3)."""
+
+CLEARING_VALUES: dict[str, tuple[tuple[str, Any, frozenset[str]], ...]] = {
+    "training": (("steps", 0, frozenset({"checkpoints", "checkpoint_every"})),),
+}
+"""Table name → (key, value, keys): the upper table's key at that value removes the lower's keys (rule 4)."""
 
 
 def overlay(base: Mapping[str, Any], upper: Mapping[str, Any], table: str | None = None) -> dict[str, Any]:
@@ -47,6 +57,10 @@ def overlay(base: Mapping[str, Any], upper: Mapping[str, Any], table: str | None
         if group & set(upper):
             for key in group - set(upper):
                 merged.pop(key, None)
+    for key, value, cleared in CLEARING_VALUES.get(table or "", ()):
+        if key in upper and same_value(upper[key], value):
+            for name in cleared - set(upper):
+                merged.pop(name, None)
     for key, value in upper.items():
         lower = merged.get(key)
         if isinstance(value, Mapping) and isinstance(lower, Mapping) and TAG not in value:

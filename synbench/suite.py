@@ -16,6 +16,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from synbench.agent_configurations import AgentConfiguration, agent_configurations
 from synbench.errors import SuiteError
 from synbench.suite_errors import _key_path, _render_errors
 from synbench.suite_model import (
@@ -35,7 +36,6 @@ from synbench.suite_model import (
     PROFILES,
     SUITE_NAME_PATTERN,
     VARIABILITY_EXAMPLE,
-    AgentConfiguration,
     AgentEntry,
     AlgorithmEntry,
     CheckTable,
@@ -58,7 +58,6 @@ from synbench.suite_model import (
     VariabilityTable,
     WindowOverride,
     _seeds,
-    agent_configurations,
 )
 from synbench.suite_profiles import _apply_profile, _profiles
 

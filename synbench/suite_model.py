@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -20,12 +18,14 @@ from pydantic import (
     Field,
     PlainValidator,
     PrivateAttr,
+    field_validator,
     model_validator,
 )
 
 from synbench.overlay import overlay
 from synbench.parameter_kinds import DEVICE_WORDS, is_device
 from synbench.tolerance import check_key, parse_rule
+from synbench.toml_values import first_repeat, short_repr
 
 if sys.version_info >= (3, 11):
     pass
@@ -113,6 +113,18 @@ class Sweep(_Strict):
         description="The algorithm hyperparameter to sweep, as '<algorithm>.<name>' (e.g. 'sac.ent_coef').",
     )
     values: list[Any] = Field(min_length=1, description="The values, one configuration each.")
+
+    @field_validator("values")
+    @classmethod
+    def _distinct(cls, values: list[Any]) -> list[Any]:
+        repeat = first_repeat(values)
+        if repeat is not None:
+            earlier, later = repeat
+            raise ValueError(
+                f"values[{later}] = {short_repr(values[later])} repeats values[{earlier}] = "
+                f"{short_repr(values[earlier])}: both would be the same configuration; remove one"
+            )
+        return values
 
     @model_validator(mode="after")
     def _one_target(self) -> Sweep:
@@ -527,74 +539,4 @@ class Suite(_Strict):
         )
 
 
-def _short(value: Any, limit: int = 60) -> str:
-    """``repr(value)``, cut to about ``limit`` characters (an error line stays one short line)."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 5] + " …" + text[-2:]
-
-
-@dataclass(frozen=True)
-class AgentConfiguration:
-    """One agent configuration of a suite: an ``[[agents]]`` entry, or one value of its sweep."""
-
-    name: str
-    label: str | None
-    params: dict[str, Any]
-    sweep: tuple[str, Any] | None = None
-    training: Training | None = None
-    """The entry's training (its own ``training`` table over the suite's); ``None``: the suite's."""
-    entry: int = 0
-    """Index of the ``[[agents]]`` entry."""
-    evaluation: Evaluation | None = None
-    """The entry's evaluation (its own variability over the suite's); ``None``: the suite's."""
-    hyperparameters: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-    """Algorithm → the hyperparameters this configuration gives it (a hyperparameter sweep's value)."""
-    algorithm: str | None = None
-    """The only algorithm this configuration runs (a hyperparameter sweep's); ``None``: every one chosen."""
-    value_index: int | None = None
-    """The index of the sweep value in ``sweep.values`` (for error locations); ``None`` outside a sweep."""
-
-
-def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
-    """Every agent entry and sweep value, in suite order, each with its own training and evaluation."""
-    configs: list[AgentConfiguration] = []
-    for index, entry in enumerate(suite.agents):
-        training = suite.training_for(index) if entry.training is not None else None
-        evaluation = suite.evaluation_for(index) if entry.evaluation is not None else None
-        if entry.sweep is None:
-            configs.append(
-                AgentConfiguration(
-                    entry.name, entry.label, dict(entry.params), None, training, index, evaluation
-                )
-            )
-            continue
-        sweep = entry.sweep
-        for position, value in enumerate(sweep.values):
-            swept = (sweep.swept, value)
-            label = f"{entry.label}[{sweep.swept}={value}]" if entry.label else None
-            if sweep.param is not None:
-                params = {**entry.params, sweep.param: value}
-                configs.append(
-                    AgentConfiguration(
-                        entry.name, label, params, swept, training, index, evaluation, value_index=position
-                    )
-                )
-                continue
-            algorithm = str(sweep.algorithm)
-            table = suite.algorithms.get(algorithm)  # an algorithm not in the suite: refused in expand_cells
-            given = {**(table.hyperparameters if table is not None else {}), sweep.key: value}
-            configs.append(
-                AgentConfiguration(
-                    entry.name,
-                    label,
-                    dict(entry.params),
-                    swept,
-                    training,
-                    index,
-                    evaluation,
-                    hyperparameters={algorithm: given},
-                    algorithm=algorithm,
-                    value_index=position,
-                )
-            )
-    return configs
+_short = short_repr  # the name suite_errors imports

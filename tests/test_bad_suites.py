@@ -327,7 +327,11 @@ CASES: dict[str, Bad] = {
     ),
     "sweep-repeated-value": bad(
         suite(agents="[[agents]]\nname = 'fake'\nsweep = { param = 'joints', values = [2, 2] }\n"),
-        "agents[0].sweep.values: the value 2 is given twice",
+        "agents[0].sweep.values: values[1] = 2 repeats values[0] = 2: both would be the same configuration",
+    ),
+    "sweep-repeated-value-as-a-float": bad(
+        suite(agents="[[agents]]\nname = 'fake'\nsweep = { param = 'joints', values = [2, 3, 2.0] }\n"),
+        "agents[0].sweep.values: values[2] = 2.0 repeats values[0] = 2",
     ),
     # ---- agent parameters and hyperparameters
     "param-out-of-range": bad(

@@ -109,6 +109,72 @@ def test_the_suites_own_target_entropy_is_refused_with_its_key_path():
     assert _cells(fixed)  # a fixed α ignores the target
 
 
+ENTRY = {"name": "arm3d", "label": "Arm", "params": {"dof": 3, "task": "line"}}
+
+
+def _alone(sweep: dict | None, algorithms: dict, training: dict | None, **extra) -> dict:
+    """A suite of one Arm3D entry (swept by ``sweep``, if given) and ``algorithms`` only."""
+    raw = {**BASE, "agents": [{**ENTRY, **({"sweep": sweep} if sweep else {})}], "algorithms": algorithms}
+    if training is None:
+        del raw["training"]
+    else:
+        raw["training"] = training
+    return {**raw, **extra}
+
+
+def test_a_refused_table_key_is_located_in_the_table_even_when_another_key_is_swept():
+    raw = _alone(
+        {"hyperparameter": "sac.ent_coef", "values": ["auto", 0.1]},
+        {"sac": {"hyperparameters": {"target_entropy": 100.0}}},
+        BASE["training"],
+    )
+    with pytest.raises(
+        SuiteError, match=r"s\.toml: algorithms\.sac\.hyperparameters\.target_entropy: 100\.0 "
+    ):
+        _cells(raw)
+
+
+def test_a_schedule_refused_for_a_sweep_value_names_the_value_and_the_schedule():
+    raw = _alone(
+        {"hyperparameter": "ppo.num_steps_per_env", "values": [64, 100]},
+        {"ppo": {}},
+        {"steps": 1024, "checkpoints": 2},
+    )
+    with pytest.raises(
+        SuiteError,
+        match=r"s\.toml: agents\[0\]\.sweep\.values\[1\] \(ppo\.num_steps_per_env = 100\) on the schedule of "
+        r"training: algorithm 'ppo' cannot checkpoint",
+    ):
+        _cells(raw)
+    raw["agents"][0]["sweep"]["values"] = [32, 64]
+    assert len(_cells(raw)) == 4
+
+
+@pytest.mark.parametrize("values", [[1500, 1500.0], [[64, 64], [64.0, 64]]])
+def test_a_value_given_twice_as_another_type_of_number_is_refused(values):
+    raw = _alone({"hyperparameter": "pd.k", "values": values}, {"pd": {}}, None)
+    with pytest.raises(SuiteError, match=r"agents\[0\]\.sweep\.values: values\[1\] = .* repeats values\[0\]"):
+        _cells(raw)
+
+
+def test_training_given_only_by_the_entries_or_taken_away_by_a_profile_is_located_there():
+    trained = _alone(None, {"sac": {}}, None)
+    trained["agents"][0]["training"] = {"steps": 600, "checkpoints": 2}
+    assert [c.schedule.checkpoints for c in _cells(trained)] == [(300, 600)] * 2  # no [training] needed
+    profiled = _alone(None, {"sac": {}}, BASE["training"], profiles={"none": {"training": {"steps": 0}}})
+    with pytest.raises(SuiteError, match=r"s\.toml: profiles\.none\.training\.steps: 0 \(no training\), but"):
+        expand_cells(parse_suite(profiled, "s.toml", "none"), create_plugin_manager())
+    controllers = _alone(None, {"pd": {}}, BASE["training"], profiles={"none": {"training": {"steps": 0}}})
+    cells = expand_cells(parse_suite(controllers, "s.toml", "none"), create_plugin_manager())
+    assert [c.schedule.checkpoints for c in cells] == [(0,)] * 2  # the suite's schedule cleared by steps = 0
+
+
+def test_algorithms_that_run_no_configuration_are_refused_not_expanded_into_nothing():
+    raw = _alone({"hyperparameter": "pd.k", "values": [1500.0]}, {"pd": {}, "sac": {}}, BASE["training"])
+    with pytest.raises(SuiteError, match=r"no cells: the chosen algorithms \(sac\) run none"):
+        expand_cells(parse_suite(raw, "s.toml"), create_plugin_manager(), ["sac"])
+
+
 def _pd_sweep(tmp_path):
     """The temperature suite's controller sweep (smoke profile, no training), run into a new store."""
     out = tmp_path / "out"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from synbench.overlay import EXCLUSIVE_KEYS, overlay
+from synbench.overlay import CLEARING_VALUES, EXCLUSIVE_KEYS, overlay
 from synbench.suite import parse_suite
 
 SUITE = {
@@ -40,6 +40,34 @@ def test_a_schedule_key_replaces_the_other_kind_of_schedule_in_a_training_table_
         "training": {"steps": 100, "checkpoints": 4}
     }
     assert overlay(training, {"checkpoints": 4}) == {"steps": 100, "checkpoint_every": 50, "checkpoints": 4}
+
+
+def test_no_training_clears_the_lower_tables_schedule_unless_it_gives_one():
+    assert CLEARING_VALUES["training"] == (("steps", 0, frozenset({"checkpoints", "checkpoint_every"})),)
+    for schedule in ({"checkpoints": 4}, {"checkpoint_every": 50}):
+        training = {"steps": 100, **schedule, "device": "cpu"}
+        assert overlay(training, {"steps": 0}, "training") == {"steps": 0, "device": "cpu"}
+        assert overlay(training, {"steps": 0.0}, "training") == {"steps": 0.0, "device": "cpu"}
+        assert overlay(training, {"steps": 0, "checkpoints": 2}, "training") == {
+            "steps": 0,
+            "checkpoints": 2,
+            "device": "cpu",
+        }  # its own schedule stays, for the model to refuse at that key
+        assert overlay(training, {"steps": 50}, "training") == {**training, "steps": 50}
+        assert overlay(training, {"steps": False}, "training") == {**training, "steps": False}
+        assert overlay(training, {"steps": 0}) == {**training, "steps": 0}  # not a training table
+
+
+def test_an_entry_or_a_profile_without_training_under_a_scheduled_suite_is_valid():
+    raw = {
+        **SUITE,
+        "training": {"steps": 100, "checkpoints": 4},
+        "agents": [{"name": "a", "training": {"steps": 0}}, {"name": "a", "label": "b"}],
+        "profiles": {"none": {"training": {"steps": 0}}},
+    }
+    suite = parse_suite(raw, "layers.toml")
+    assert suite.training_for(0).schedule() == (0,) and suite.training_for(1).schedule() == (25, 50, 75, 100)
+    assert parse_suite(raw, "layers.toml", "none").training.schedule() == (0,)
 
 
 def test_the_suite_layers_follow_the_rule():

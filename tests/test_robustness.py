@@ -136,3 +136,8 @@ def test_an_evaluated_cell_keeps_its_sweep_while_it_has_that_value():
     assert _kept_sweep(("sac.ent_coef", 0.2), params, "sac", sac) == ("sac.ent_coef", 0.2)
     assert _kept_sweep(("sac.ent_coef", 0.2), params, "sac", {"ent_coef": 0.5}) is None
     assert _kept_sweep(("sac.ent_coef", 0.2), params, "td3", sac) is None
+    # values compare as settings: a number by value, a plugin's tuple as the file's list, never a bool as 1
+    assert _kept_sweep(("sac.net_arch", [64, 64]), params, "sac", {"net_arch": (64, 64)}) is not None
+    assert _kept_sweep(("dof", 7.0), params, "sac", sac) == ("dof", 7.0)
+    assert _kept_sweep(("sac.verbose", True), params, "sac", {"verbose": 1}) is None
+    assert _kept_sweep(("sac.missing", None), params, "sac", sac) is None

@@ -203,6 +203,8 @@ COMPONENTS = {
     "synbench.suite_model": "synbench.suite",
     "synbench.suite_profiles": "synbench.suite",
     "synbench.suite_errors": "synbench.suite",
+    "synbench.agent_configurations": "synbench.suite",
+    "synbench.cell_schedules": "synbench.cells",
 }
 """Modules counted as one component in the hand-offs (one concern split into files for size)."""
 

@@ -38,6 +38,7 @@ from synbench.planning.evaluate_inputs import (
 from synbench.planning.plan import Plan, plan_cells
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.suite import Suite, load_suite, parse_suite
+from synbench.toml_values import same_value
 
 __all__ = ["EvaluateOptions", "parse_settings", "plan_evaluation"]
 
@@ -174,14 +175,15 @@ def _kept_sweep(
     """A store cell's sweep ``(param, value)``, kept while the evaluated cell has that value of it.
 
     ``param`` is an agent parameter, or a swept hyperparameter ``<algorithm>.<name>`` (kept while the
-    evaluated cell is that algorithm's, with that value).
+    evaluated cell is that algorithm's, with that value). Values compare as settings
+    (:func:`~synbench.toml_values.same_value`: ``100`` is ``100.0``, a tuple its list).
     """
     if sweep is None:
         return None
     if sweep[0] in params:
-        return sweep if params[sweep[0]] == sweep[1] else None
+        return sweep if same_value(params[sweep[0]], sweep[1]) else None
     owner, dot, name = str(sweep[0]).partition(".")
-    if dot and owner == algorithm and hyperparameters.get(name) == sweep[1]:
+    if dot and owner == algorithm and name in hyperparameters and same_value(hyperparameters[name], sweep[1]):
         return sweep
     return None
 
