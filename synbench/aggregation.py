@@ -67,7 +67,7 @@ def task_scores(
             finite = [float(v) for v in values if v is not None and np.isfinite(v)]
             dropped[algorithm] += len(values) - len(finite)
             per_algorithm[algorithm] = np.asarray(finite)
-        if any(v.size == 0 for v in per_algorithm.values()):
+        if not per_algorithm or any(v.size == 0 for v in per_algorithm.values()):  # no run, or a lacking one
             left_out.append(label)
             continue
         tasks.append(label)

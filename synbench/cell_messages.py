@@ -61,7 +61,11 @@ class CheckpointDone:
 
 @dataclass(frozen=True)
 class CellFinished:
-    """A cell ended well: its run-level metrics and timings (seconds of wall time)."""
+    """A cell ended well: its run-level metrics and timings (seconds of wall time).
+
+    ``training``: what the training logged after its last checkpoint (an algorithm that writes its log
+    after the checkpoint's callback, as SB3 does), as in :class:`CheckpointDone`; empty unless the run logs.
+    """
 
     cell_id: str
     attempt: str
@@ -69,6 +73,7 @@ class CellFinished:
     train_seconds: float
     eval_seconds: float
     seconds: float
+    training: tuple[tuple[str, int, float], ...] = ()
 
 
 @dataclass(frozen=True)

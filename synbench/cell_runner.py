@@ -193,7 +193,10 @@ class CellRunner:
             )
         total = time.perf_counter() - started
         finals = run_level_values(self.metric_table, self.records, self.settings.exclude_flagged)
-        return CellFinished(cell.id, self.attempt, finals, total - self.eval_seconds, self.eval_seconds, 0.0)
+        rest = () if self.training_log is None else self.training_log.take()
+        return CellFinished(
+            cell.id, self.attempt, finals, total - self.eval_seconds, self.eval_seconds, 0.0, rest
+        )
 
     def evaluate_model_files(self, checkpoints: list[dict]) -> None:
         """Load each model file (``{step, path, sha256}``, training order) and evaluate it as a checkpoint.

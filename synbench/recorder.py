@@ -145,6 +145,8 @@ class RunRecorder:
             self.writer.finish_cell(
                 tracked.cell.id, message.run_metrics, message.train_seconds, message.eval_seconds
             )
+            if self.log is not None and message.training:
+                self.log.training(tracked.cell, message.training)
             self._end(tracked, "done", None, message.seconds)
         elif isinstance(message, CellFailed):
             self.writer.fail_cell(tracked.cell.id, message.error)

@@ -94,6 +94,8 @@ def execute(
         resources = decide_resources(plan.to_run, plugins, workers, threads)
     runner = plugins.executors.get(executor)
     check_output_dir(plan.out)  # a file, under a file, read-only: refused before anything is written
+    if log_dir is not None:
+        check_output_dir(Path(log_dir), "--log-dir")
     session = _session(runner) if plan.to_run else contextlib.nullcontext()
     with session, exclusive_run(plan.out):  # an unreachable cluster is refused before anything is written
         log = None if log_dir is None else TensorBoardLog(Path(log_dir))

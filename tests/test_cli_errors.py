@@ -136,6 +136,33 @@ def test_report_of_a_directory_that_is_no_store(tmp_path):
     assert_user_error(run_cli("report", str(tmp_path)), "not a synbench results directory")
 
 
+def test_plot_into_a_file_is_refused_before_the_store_is_read(tmp_path):
+    (tmp_path / "a-file").write_text("")
+    for out in ("a-file", "a-file/below"):
+        assert_user_error(
+            run_cli("plot", str(tmp_path / "no-store"), "--out", str(tmp_path / out)), "file, not a directory"
+        )
+
+
+def test_aggregate_of_a_store_without_a_finished_cell_says_so(tmp_path):
+    import sqlite3
+
+    suite = tmp_path / "pd.toml"  # a controller: no training, the quickest real store
+    suite.write_text(
+        'seeds = 1\n[suite]\nname = "none-done"\ndescription = "x"\n[[agents]]\nname = "arm3d"\n'
+        'params = { dof = 3, task = "line" }\n[algorithms.pd]\n[evaluation]\nrollouts = 3\nsteps = 720\n'
+    )
+    out = tmp_path / "out"
+    assert run_cli("run", str(suite), "--out", str(out), "-q").returncode == 0
+    with sqlite3.connect(out / "synbench.db") as db:  # as a run whose every cell failed leaves it
+        db.execute("UPDATE cells SET status = 'failed'")
+    for output in ("rich", "json"):
+        assert_user_error(
+            run_cli("aggregate", str(out), "--format", output),
+            "no finished cells to aggregate (1 failed); run the suite into it again",
+        )
+
+
 def test_usage_errors_keep_clicks_exit_code_2():
     result = run_cli("run")
     assert result.returncode == 2 and "Traceback" not in result.stderr

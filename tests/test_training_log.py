@@ -200,3 +200,28 @@ def test_ppo_losses_are_logged_from_what_update_returns_and_returned_unchanged(l
     assert alg.update() is losses and alg.update() is losses
     logged = [("train/loss_value", 100, 1.0), ("train/loss_value", 200, 1.0)]
     assert list(log.take()) == (logged if isinstance(losses, dict) else [])
+
+
+def test_sb3s_logged_values_are_forwarded_as_floats_whatever_their_array_type():
+    import torch
+    from synbench_sb3.scalars import ForwardingWriter
+
+    got = []
+    writer = ForwardingWriter(lambda tag, value, step: got.append((tag, value, step)))
+    values = {
+        "train/actor_loss": torch.tensor(1.5),
+        "train/critic_loss": np.float32(2.5),
+        "train/ent_coef": np.array([0.25]),
+        "train/n_updates": 7,
+        "train/flag": True,
+        "train/many": np.ones(3),
+        "train/name": "sac",
+        "rollout/ep_rew_mean": 3.0,
+    }
+    writer.write(values, {}, step=120)
+    assert got == [
+        ("train/actor_loss", 1.5, 120),
+        ("train/critic_loss", 2.5, 120),
+        ("train/ent_coef", 0.25, 120),
+        ("train/n_updates", 7.0, 120),
+    ]

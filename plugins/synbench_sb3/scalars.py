@@ -31,13 +31,31 @@ class ForwardingWriter(KVWriter):
     ) -> None:
         """Pass on the numeric ``train/*`` values of one SB3 ``dump`` at ``step`` env steps."""
         for key, value in key_values.items():
-            if not key.startswith(FORWARDED_PREFIX) or isinstance(value, bool):
-                continue
-            if isinstance(value, numbers.Real) or (hasattr(value, "item") and getattr(value, "size", 2) == 1):
-                self.log_scalar(key, float(value), int(step))
+            number = scalar(value) if key.startswith(FORWARDED_PREFIX) else None
+            if number is not None:
+                self.log_scalar(key, number, int(step))
 
     def close(self) -> None:
         """Nothing to close: the log belongs to the cell."""
+
+
+def scalar(value: Any) -> float | None:
+    """``value`` as one float: a real number, or a one-element array or tensor (numpy, torch, JAX).
+
+    ``None`` for anything else: a boolean, a string, an array of several values, a video or figure.
+    """
+    if isinstance(value, bool):
+        return None
+    if isinstance(value, numbers.Real):
+        return float(value)
+    item = getattr(value, "item", None)
+    if not callable(item):
+        return None
+    try:
+        number = item()  # a one-element array's value; several elements raise
+    except (ValueError, RuntimeError, TypeError):
+        return None
+    return float(number) if isinstance(number, numbers.Real) and not isinstance(number, bool) else None
 
 
 def forwarding_logger(log_scalar: Callable[[str, float, int], None]) -> Logger:

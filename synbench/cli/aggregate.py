@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections import Counter
 from pathlib import Path
 
 import typer
@@ -38,6 +39,14 @@ def aggregate(
         report = build_report(opened)
     finally:
         opened.close()
+    finished = sum(c.get("status") == "done" for c in report["cells"])
+    if not finished:
+        states = Counter(str(c.get("status")) for c in report["cells"])
+        have = ", ".join(f"{n} {state}" for state, n in sorted(states.items())) or "no cells"
+        raise SynbenchError(
+            f"{store}: no finished cells to aggregate ({have}); run the suite into it again (`synbench "
+            "run` runs every cell not done yet, the failed ones included)"
+        )
     chosen = tuple(metrics or DEFAULT_METRICS)
     result = aggregate_report(report, chosen, reps, seed)
     if result["unknown"]:

@@ -33,7 +33,9 @@ def write_figures(results: Path, out: Path, reporter_name: str = "html", test: s
     from synbench.leaderboard import build_report
     from synbench.plugins import load_plugins
     from synbench.store import Store
+    from synbench.store.files import check_output_dir
 
+    check_output_dir(out, "--out")  # a file, under a file, read-only: refused before the store is read
     reporter: Any = load_plugins().reporters.get(reporter_name)
     figures = getattr(reporter, "figures", None)
     if figures is None:
