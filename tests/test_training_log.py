@@ -144,6 +144,7 @@ def test_a_logged_sac_run_logs_its_episodes_losses_and_train_seconds(tmp_path):
     assert [step for step, _ in episodes] == sorted(step for step, _ in episodes)
     for tag in ("train/actor_loss", "train/critic_loss", "train/ent_coef"):
         assert tag in scalars and all(100 <= step <= 600 for step, _ in scalars[tag])  # after learning_starts
+        assert scalars[tag][-1][0] == 600  # the last update's values, logged after the last checkpoint
     assert [step for step, _ in scalars["time/train_seconds"]] == [300, 600]
     store = Store.open(logged)
     (cell,) = store.cells()

@@ -124,6 +124,8 @@ class SB3APIAlgorithm(AlgorithmBase):
                 emitter = self._emitter(checkpoints, context.on_checkpoint)
                 logged = {"log_interval": 1} if context.logging else {}  # SB3 writes its log every episode
                 model.learn(total_timesteps=context.total_steps, callback=emitter, **logged)
+                if context.logging:  # the last update's values, recorded after SB3's last write
+                    model.logger.dump(model.num_timesteps)
         finally:
             env.close()
             torch.set_num_threads(previous_threads)
