@@ -84,6 +84,23 @@ def on_sys_path(monkeypatch: pytest.MonkeyPatch):
     plugins._CACHED = None
 
 
+def pd_store(tmp_path: Path, name: str = "pd") -> Path:
+    """A real one-cell store: the PD controller on Arm3D 3-DOF (no training, the quickest real store).
+
+    Run into ``tmp_path / "out"`` from the suite ``tmp_path / "pd.toml"``; returns the results directory.
+    """
+    suite = tmp_path / "pd.toml"
+    suite.write_text(
+        f'seeds = 1\n[suite]\nname = "{name}"\ndescription = "a one-cell PD store"\n[[agents]]\n'
+        'name = "arm3d"\nparams = { dof = 3, task = "line" }\n[algorithms.pd]\n'
+        "[evaluation]\nrollouts = 3\nsteps = 720\n"
+    )
+    out = tmp_path / "out"
+    ran = run_cli("run", str(suite), "--out", str(out), "-q")
+    assert ran.returncode == 0, ran.stderr
+    return out
+
+
 def run_cli(
     *args: str,
     pythonpath: Path | None = None,

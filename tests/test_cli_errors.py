@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import REPO, make_plugin_dist, run_cli
+from conftest import REPO, make_plugin_dist, pd_store, run_cli
 
 DISCRETE_PLUGIN = """
 import gymnasium
@@ -147,13 +147,7 @@ def test_plot_into_a_file_is_refused_before_the_store_is_read(tmp_path):
 def test_aggregate_of_a_store_without_a_finished_cell_says_so(tmp_path):
     import sqlite3
 
-    suite = tmp_path / "pd.toml"  # a controller: no training, the quickest real store
-    suite.write_text(
-        'seeds = 1\n[suite]\nname = "none-done"\ndescription = "x"\n[[agents]]\nname = "arm3d"\n'
-        'params = { dof = 3, task = "line" }\n[algorithms.pd]\n[evaluation]\nrollouts = 3\nsteps = 720\n'
-    )
-    out = tmp_path / "out"
-    assert run_cli("run", str(suite), "--out", str(out), "-q").returncode == 0
+    out = pd_store(tmp_path, "none-done")
     with sqlite3.connect(out / "synbench.db") as db:  # as a run whose every cell failed leaves it
         db.execute("UPDATE cells SET status = 'failed'")
     for output in ("rich", "json"):

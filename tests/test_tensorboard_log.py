@@ -13,7 +13,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
-from conftest import run_cli
+from conftest import pd_store, run_cli
 
 from synbench.errors import StoreError
 from synbench.store import CheckpointRecord
@@ -77,23 +77,17 @@ def test_a_log_that_cannot_be_written_stops_with_one_warning_and_raises_nothing(
         log.close()
 
 
-PD_SUITE = (
-    'seeds = 1\n[suite]\nname = "tb"\ndescription = "a PD store with its log"\n[[agents]]\nname = "arm3d"\n'
-    'params = { dof = 3, task = "line" }\n[algorithms.pd]\n[evaluation]\nrollouts = 3\nsteps = 720\n'
-)
-
-
 def test_run_refuses_a_log_dir_that_is_a_file_and_a_redone_cell_keeps_one_event_file(tmp_path):
+    out = pd_store(tmp_path, "tb")
     suite = tmp_path / "pd.toml"
-    suite.write_text(PD_SUITE)
     (tmp_path / "a-file").write_text("")
-    out = tmp_path / "out"
-    refused = run_cli("run", str(suite), "--out", str(out), "--log-dir", str(tmp_path / "a-file"), "-q")
-    assert refused.returncode == 2 and "Traceback" not in refused.stderr, refused.stderr
-    assert "--log-dir is a file, not a directory" in refused.stderr and not out.exists()
+    refused = tmp_path / "refused"
+    ran = run_cli("run", str(suite), "--out", str(refused), "--log-dir", str(tmp_path / "a-file"), "-q")
+    assert ran.returncode == 2 and "Traceback" not in ran.stderr, ran.stderr
+    assert "--log-dir is a file, not a directory" in ran.stderr and not refused.exists()
     logs = tmp_path / "tb"
-    for extra in ((), ("--force",)):
-        ran = run_cli("run", str(suite), "--out", str(out), "--log-dir", str(logs), "-q", *extra)
+    for _ in range(2):  # the cell redone twice, each time with its log
+        ran = run_cli("run", str(suite), "--out", str(out), "--log-dir", str(logs), "-q", "--force")
         assert ran.returncode == 0, ran.stderr
     (cell,) = json.loads(run_cli("report", str(out), "--format", "json").stdout)["cells"]
     run = logs / cell["id"]

@@ -12,7 +12,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import pd_store, run_cli
 
 from synbench.store import SCHEMA_VERSION, Store
 from synbench.training_log import EPISODE_LENGTH, EPISODE_RETURN, TrainingLog, episode_statistics
@@ -166,14 +166,7 @@ def test_a_logged_ppo_run_logs_its_losses_once_per_iteration(tmp_path):
 
 
 def test_a_version_2_store_reads_without_train_seconds_and_migrates(tmp_path):
-    suite = tmp_path / "pd.toml"  # a controller: no training, the quickest real store
-    suite.write_text(
-        'seeds = 1\n[suite]\nname = "v2"\ndescription = "a store to age"\n[[agents]]\nname = "arm3d"\n'
-        'params = { dof = 3, task = "line" }\n[algorithms.pd]\n[evaluation]\nrollouts = 3\nsteps = 720\n'
-    )
-    out = tmp_path / "out"
-    ran = run_cli("run", str(suite), "--out", str(out), "-q")
-    assert ran.returncode == 0, ran.stderr
+    out = pd_store(tmp_path, "v2")
     with sqlite3.connect(out / "synbench.db") as db:  # what synbench wrote before schema version 3
         db.execute("ALTER TABLE checkpoints DROP COLUMN train_seconds")
         db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
