@@ -186,6 +186,7 @@ def _pd_sweep(tmp_path):
     return out
 
 
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
 def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_trend(tmp_path):
     out = _pd_sweep(tmp_path)
     report = json.loads(run_cli("report", str(out), "--format", "json").stdout)

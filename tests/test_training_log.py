@@ -153,6 +153,7 @@ def test_a_logged_sac_run_logs_its_episodes_losses_and_train_seconds(tmp_path):
     assert sum(seconds) <= cell["train_seconds"] + 1e-6  # the cell's training time holds its parts
 
 
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
 def test_a_logged_ppo_run_logs_its_losses_once_per_iteration(tmp_path):
     suite = _suite(tmp_path, "ppo", "{ num_envs = 2, num_steps_per_env = 50 }")
     text = suite.read_text().replace("steps = 600", "steps = 300")
