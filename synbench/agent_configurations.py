@@ -35,6 +35,15 @@ class AgentConfiguration:
     value_index: int | None = None
     """The index of the sweep value in ``sweep.values`` (for error locations); ``None`` outside a sweep."""
 
+    def sweep_value_location(self) -> str | None:
+        """Where a hyperparameter sweep's value is: ``agents[0].sweep.values[1] (sac.ent_coef = 0.1)``.
+
+        ``None`` for a configuration that is no hyperparameter sweep's.
+        """
+        if self.algorithm is None or self.sweep is None:
+            return None
+        return f"agents[{self.entry}].sweep.values[{self.value_index}] ({self.sweep[0]} = {self.sweep[1]!r})"
+
 
 def agent_configurations(suite: Suite) -> list[AgentConfiguration]:
     """Every agent entry and sweep value, in suite order, each with its own training and evaluation."""

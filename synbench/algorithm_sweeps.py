@@ -26,11 +26,9 @@ def hyperparameter_location(suite: Suite, config: AgentConfiguration, name: str,
     names no key: the value is all the configuration changes), else ``algorithms.<name>.hyperparameters``
     with the key appended.
     """
-    if config.algorithm == name and config.sweep is not None:
-        swept = config.sweep[0].split(".", 1)[1]
-        if not key or key[0] == swept:
-            at = f"agents[{config.entry}].sweep.values[{config.value_index}]"
-            return f"{suite.source}: {at} ({config.sweep[0]} = {config.sweep[1]!r})"
+    swept_at = config.sweep_value_location() if config.algorithm == name else None
+    if swept_at is not None and (not key or key[0] == str(config.sweep[0]).split(".", 1)[1]):
+        return f"{suite.source}: {swept_at}"
     return f"{suite.source}: algorithms.{name}.hyperparameters{key_suffix(key)}"
 
 

@@ -52,16 +52,12 @@ class TrainingPlace:
     swept: str | None = None
 
     @classmethod
-    def of(cls, suite: Suite, config: AgentConfiguration | None = None) -> TrainingPlace:
-        """The place of ``config``'s training (``None``: the suite's own ``[training]``)."""
-        if config is None or config.training is None:
-            place = cls(suite_training_location(suite), suite_training_location(suite, "steps"))
-        else:
-            place = cls(f"agents[{config.entry}].training", f"agents[{config.entry}].training.steps")
-        if config is not None and config.algorithm is not None and config.sweep is not None:
-            swept = f"agents[{config.entry}].sweep.values[{config.value_index}] ({config.sweep[0]} = "
-            place = TrainingPlace(place.training, place.steps, f"{swept}{config.sweep[1]!r})")
-        return place
+    def of(cls, suite: Suite, config: AgentConfiguration) -> TrainingPlace:
+        """The place of ``config``'s training: its entry's own table, else the suite's (or its profile's)."""
+        swept = config.sweep_value_location()
+        if config.training is None:
+            return cls(suite_training_location(suite), suite_training_location(suite, "steps"), swept)
+        return cls(f"agents[{config.entry}].training", f"agents[{config.entry}].training.steps", swept)
 
 
 class Schedules:

@@ -7,7 +7,8 @@ from typing import Any
 from pydantic import ValidationError
 
 from synbench.errors import SuiteError
-from synbench.suite_model import MAX_ERROR_LINES, VARIABILITY_EXAMPLE, _short
+from synbench.suite_model import MAX_ERROR_LINES, VARIABILITY_EXAMPLE
+from synbench.toml_values import short_repr
 from synbench.variability import KINDS as VARIABILITY_KINDS
 
 
@@ -64,9 +65,9 @@ def _variability_message(error: Any) -> str:
     kinds = ", ".join(repr(k) for k in VARIABILITY_KINDS)
     given = error.get("input")
     if isinstance(given, dict):
-        got = f"kind {_short(given['kind'])}" if "kind" in given else "a table without 'kind'"
+        got = f"kind {short_repr(given['kind'])}" if "kind" in given else "a table without 'kind'"
     else:
-        got = _short(given)
+        got = short_repr(given)
     return f"must be a table whose kind is one of {kinds} (got {got}), e.g. {VARIABILITY_EXAMPLE}"
 
 
@@ -95,15 +96,15 @@ def _render_errors(
             message = "required key is missing"
         elif error["type"] == "string_pattern_mismatch" and loc == ("suite", "name"):
             message = (
-                f"{_short(error['input'])} is not a valid suite name: use 1–64 letters, digits, '.', '_' or "
-                "'-', starting with a letter or digit (it names the directory results/<name>)"
+                f"{short_repr(error['input'])} is not a valid suite name: use 1–64 letters, digits, '.', "
+                "'_' or '-', starting with a letter or digit (it names the directory results/<name>)"
             )
         elif loc and loc[-1] == "variability" and error["type"] in _VARIABILITY_SHAPE_ERRORS:
             message = _variability_message(error)
         elif error["type"] == "value_error":
             pass  # our own messages say what they got
         elif "input" in error and error["type"] not in ("missing",):
-            message += f" (got {_short(error['input'])})"
+            message += f" (got {short_repr(error['input'])})"
         lines.append(f"{source}: {path}: {message}")
     return _capped(lines, source)
 

@@ -415,7 +415,7 @@ def _seeds(value: Any) -> int | list[int]:
         f"{MAX_SEEDS} distinct integer seeds in [0, {MAX_SEED}]"
     )
     if isinstance(value, bool) or not isinstance(value, int | list):
-        raise ValueError(f"{valid} (got {_short(value)})")
+        raise ValueError(f"{valid} (got {short_repr(value)})")
     if isinstance(value, int):
         if not 1 <= value <= MAX_SEEDS:
             raise ValueError(f"{valid} (got {value})")
@@ -424,9 +424,9 @@ def _seeds(value: Any) -> int | list[int]:
         raise ValueError(f"{valid} (got a list of {len(value)})")
     for seed in value:
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-            raise ValueError(f"{valid} (got {_short(seed)} in the list)")
+            raise ValueError(f"{valid} (got {short_repr(seed)} in the list)")
     if len(set(value)) != len(value):
-        raise ValueError(f"a seed list must be without repeats (got {_short(value)})")
+        raise ValueError(f"a seed list must be without repeats (got {short_repr(value)})")
     return list(value)
 
 
@@ -537,6 +537,3 @@ class Suite(_Strict):
         return Training.model_validate(
             overlay(self.training.model_dump(exclude_none=True), override.given(), "training")
         )
-
-
-_short = short_repr  # the name suite_errors imports
