@@ -21,9 +21,10 @@ import tempfile
 import time
 import traceback
 import uuid
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from synbench.api import Policy, TrainContext
 from synbench.cell import Cell
@@ -33,6 +34,7 @@ from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
 from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
+from synbench.rollout import RolloutBatch
 from synbench.store import CheckpointRecord, cell_file
 from synbench.synergy_extraction import SYNERGY_COUNTS, synergy_file_bytes
 from synbench.training_log import TrainingLog
@@ -74,6 +76,19 @@ class CellJob:
         if not self.save_models or self.keep_models == "none":
             return False
         return self.keep_models == "all" or step == self.cell.schedule.checkpoints[-1]
+
+
+@dataclass(frozen=True)
+class Collected:
+    """One checkpoint's rollouts, collected for a cell by someone else (:mod:`synbench.cell_group`).
+
+    Attributes:
+        batch: the rollouts (this cell's own copy: its metrics may read it as they like).
+        seconds: this cell's share of the collection's wall time (counted in its ``eval_seconds``).
+    """
+
+    batch: RolloutBatch
+    seconds: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -144,9 +159,66 @@ class CellRunner:
     def run(self) -> CellFinished:
         """Train, evaluating at each checkpoint; return the run-level metrics (``seconds`` left 0)."""
         cell: Cell = self.job.cell
-        eval_env = self.agent.make_env(cell.agent_params)
-        self.collector = RolloutCollector(
-            eval_env,
+        self.collector = self.make_collector()
+        started = time.perf_counter()
+        self.trained_since = None if cell.evaluated is not None else started
+        try:
+            if cell.evaluated is not None and not cell.evaluated.get("controller"):
+                self.evaluate_model_files(cell.evaluated["checkpoints"])
+            else:
+                self.algorithm.train(self.train_context(self.on_checkpoint))
+        finally:
+            self.collector.close()
+            self.collector.env.close()
+        return self.finished(time.perf_counter() - started)
+
+    def train_context(self, on_checkpoint: Callable[[int, Policy], None]) -> TrainContext:
+        """The algorithm's :class:`TrainContext` of this cell, calling back ``on_checkpoint``."""
+        cell = self.job.cell
+        workdir = self.scratch / "work"
+        workdir.mkdir(parents=True, exist_ok=True)
+
+        def make_env():  # a training env (unseeded)
+            return self.agent.make_env(cell.agent_params)
+
+        log = self.training_log
+        return TrainContext(
+            make_env=make_env if log is None else log.counting(make_env),
+            agent=self.info,
+            total_steps=cell.schedule.total_steps,
+            checkpoints=cell.schedule.checkpoints,
+            seed=cell.seed,
+            hyperparameters=dict(cell.hyperparameters),
+            workdir=workdir,
+            num_threads=self.job.num_threads,
+            on_checkpoint=on_checkpoint,
+            device=cell.device,
+            **({} if log is None else {"log_scalar": log.log_scalar, "logging": True}),
+        )
+
+    def finished(self, total: float) -> CellFinished:
+        """The cell's end after ``total`` seconds of training and evaluation: its run-level metrics.
+
+        Raises:
+            SynbenchError: the algorithm called back at other steps than the schedule's.
+        """
+        cell = self.job.cell
+        if self.steps_seen != list(cell.schedule.checkpoints):
+            raise SynbenchError(
+                f"algorithm '{cell.algorithm}' called back at env steps {self.steps_seen}, but the "
+                f"schedule asked for {list(cell.schedule.checkpoints)}"
+            )
+        finals = run_level_values(self.metric_table, self.records, self.settings.exclude_flagged)
+        rest = () if self.training_log is None else self.training_log.take()
+        return CellFinished(
+            cell.id, self.attempt, finals, total - self.eval_seconds, self.eval_seconds, 0.0, rest
+        )
+
+    def make_collector(self, env: Any = None) -> RolloutCollector:
+        """The cell's rollout collector, on ``env`` or a new evaluation env (the caller closes both)."""
+        cell = self.job.cell
+        return RolloutCollector(
+            self.agent.make_env(cell.agent_params) if env is None else env,
             self.settings.rollouts,
             self.settings.steps,
             self.settings.seed + 1000 * cell.seed,
@@ -156,47 +228,6 @@ class CellRunner:
             unavailable=self.info.unavailable_signals,
             variability=self.settings.variability,
         )
-        workdir = self.scratch / "work"
-        workdir.mkdir(parents=True, exist_ok=True)
-
-        def make_env():  # a training env (unseeded)
-            return self.agent.make_env(cell.agent_params)
-
-        log = self.training_log
-        context = TrainContext(
-            make_env=make_env if log is None else log.counting(make_env),
-            agent=self.info,
-            total_steps=cell.schedule.total_steps,
-            checkpoints=cell.schedule.checkpoints,
-            seed=cell.seed,
-            hyperparameters=dict(cell.hyperparameters),
-            workdir=workdir,
-            num_threads=self.job.num_threads,
-            on_checkpoint=self.on_checkpoint,
-            device=cell.device,
-            **({} if log is None else {"log_scalar": log.log_scalar, "logging": True}),
-        )
-        started = time.perf_counter()
-        self.trained_since = None if cell.evaluated is not None else started
-        try:
-            if cell.evaluated is not None and not cell.evaluated.get("controller"):
-                self.evaluate_model_files(cell.evaluated["checkpoints"])
-            else:
-                self.algorithm.train(context)
-        finally:
-            self.collector.close()
-            eval_env.close()
-        if self.steps_seen != list(cell.schedule.checkpoints):
-            raise SynbenchError(
-                f"algorithm '{cell.algorithm}' called back at env steps {self.steps_seen}, but the "
-                f"schedule asked for {list(cell.schedule.checkpoints)}"
-            )
-        total = time.perf_counter() - started
-        finals = run_level_values(self.metric_table, self.records, self.settings.exclude_flagged)
-        rest = () if self.training_log is None else self.training_log.take()
-        return CellFinished(
-            cell.id, self.attempt, finals, total - self.eval_seconds, self.eval_seconds, 0.0, rest
-        )
 
     def evaluate_model_files(self, checkpoints: list[dict]) -> None:
         """Load each model file (``{step, path, sha256}``, training order) and evaluate it as a checkpoint.
@@ -205,28 +236,37 @@ class CellRunner:
             SynbenchError: a file whose bytes changed since it was planned (its SHA-256), or that its
                 algorithm cannot load.
         """
+        for checkpoint in checkpoints:
+            self.on_checkpoint(int(checkpoint["step"]), self.load_model_file(checkpoint))
+
+    def load_model_file(self, checkpoint: Mapping[str, Any]) -> Policy:
+        """The policy of one planned model file (``{step, path, sha256}``), its SHA-256 checked first.
+
+        Raises:
+            SynbenchError: a file whose bytes changed since it was planned, or that its algorithm cannot
+                load.
+        """
         from synbench.model_files import load_checked, sha256_of
 
         cell = self.job.cell
-        for checkpoint in checkpoints:
-            path = Path(checkpoint["path"])
-            if sha256_of(path) != checkpoint["sha256"]:
-                raise SynbenchError(
-                    f"{path}: the file changed after synbench evaluate planned this cell (its SHA-256 "
-                    "differs); re-run synbench evaluate to plan it again"
-                )
-            env = self.agent.make_env(cell.agent_params)
-            try:
-                policy = load_checked(
-                    self.algorithm, path, self.info, env, cell.hyperparameters, self.job.num_threads
-                )
-            finally:
-                env.close()
-            self.on_checkpoint(int(checkpoint["step"]), policy)
+        path = Path(checkpoint["path"])
+        if sha256_of(path) != checkpoint["sha256"]:
+            raise SynbenchError(
+                f"{path}: the file changed after synbench evaluate planned this cell (its SHA-256 "
+                "differs); re-run synbench evaluate to plan it again"
+            )
+        env = self.agent.make_env(cell.agent_params)
+        try:
+            hyperparameters, threads = cell.hyperparameters, self.job.num_threads
+            return load_checked(self.algorithm, path, self.info, env, hyperparameters, threads)
+        finally:
+            env.close()
 
-    def on_checkpoint(self, step: int, policy: Policy) -> None:
+    def on_checkpoint(self, step: int, policy: Policy, collected: Collected | None = None) -> None:
         """Collect rollouts, compute every metric and emit the checkpoint with its files.
 
+        ``collected``: this checkpoint's rollouts, collected already (by a collector configured as this
+        cell's, from a policy equal to ``policy``: :mod:`synbench.cell_group`), in place of collecting them.
         The checkpoint's ``train_seconds`` is the wall time from the end of the previous checkpoint's
         evaluation (or the start of training) to this call; ``None`` for model files evaluated by
         ``synbench evaluate``, which trained elsewhere.
@@ -234,7 +274,10 @@ class CellRunner:
         started = time.perf_counter()
         train_seconds = None if self.trained_since is None else started - self.trained_since
         self.steps_seen.append(int(step))
-        batch = self.collector.collect(policy)
+        if collected is None:
+            batch, shared_seconds = self.collector.collect(policy), 0.0
+        else:
+            batch, shared_seconds = collected.batch, collected.seconds
         context = CheckpointContext(batch, self.info, self.settings, int(step))
         analysis = context.analysis
         values = {metric.name: measure(metric, context) for metric in self.metrics}
@@ -253,7 +296,7 @@ class CellRunner:
                 model_file = cell_file(cell_id, "models", Path(saved).name)
                 files[model_file] = Path(saved).read_bytes()
                 Path(saved).unlink()
-        elapsed = time.perf_counter() - started
+        elapsed = time.perf_counter() - started + shared_seconds
         self.eval_seconds += elapsed
         record = CheckpointRecord(
             step=int(step),
