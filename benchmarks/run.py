@@ -19,7 +19,10 @@ machine where absolute timings do not:
   before) over the driver writing it alone, a SAC suite of checkpoint-heavy cells through the local
   pool and a local Ray instance (bench_one_writer.py); with the bytes each checkpoint sends back;
 - ``checkpoint_share``: a paper cell's shares of wall time in training, rollouts, metrics and storage
-  (bench_checkpoint_share.py); its ``ratio`` is the training share.
+  (bench_checkpoint_share.py); its ``ratio`` is the training share;
+- ``checkpoint_eval``: one checkpoint's bare rollouts (a plain lockstep loop of the same SAC policy) over
+  synbench's whole evaluation of it, warm, on Arm2D, Arm3D 7-DOF and HalfCheetah, with each part's
+  seconds, warm and cold (bench_checkpoint_eval.py); its ``ratio`` is the smallest of the three.
 
 Each entry: ``{"ratio": x, "expected": ">= y", "met": bool, "details": {...}}``; a benchmark that cannot
 run here has ``"ratio": null, "met": null, "skipped": "<reason>"``. Plus ``machine`` (cores, load
@@ -65,6 +68,7 @@ SIZES: dict[str, dict[str, Any]] = {
         "ray": {"seeds": 4, "repeats": 2},
         "one_writer": {"seeds": 4, "repeats": 2, "rollout_steps": 1000},
         "checkpoint_share": {"train_steps": 1500, "warmup": 200},
+        "checkpoint_eval": {"repeats": 2, "rollouts": None, "steps": None},
     },
     "quick": {
         "sb3_overhead": {"steps": 500, "learning_starts": 100, "repeats": 2},
@@ -76,6 +80,7 @@ SIZES: dict[str, dict[str, Any]] = {
         "ray": {"seeds": 2, "repeats": 1},
         "one_writer": {"seeds": 2, "repeats": 1, "rollout_steps": 300},
         "checkpoint_share": {"train_steps": 300, "warmup": 200},
+        "checkpoint_eval": {"repeats": 2, "rollouts": 3, "steps": 1000},
     },
 }
 
@@ -359,6 +364,22 @@ def bench_checkpoint_share(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return {"checkpoint_share": entry(result["shares"]["training"], 0.9, details)}
 
 
+def bench_checkpoint_eval(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    import bench_checkpoint_eval
+
+    result = bench_checkpoint_eval.compare(
+        repeats=sizes["repeats"], rollouts=sizes["rollouts"], steps=sizes["steps"], log=log
+    )
+    ratios = {name: case["ratio_warm"] for name, case in result["cases"].items()}
+    details = {
+        **result,
+        "ratio_is": "the smallest over the cases of bare rollout seconds / warm evaluation seconds "
+        "(>= 1/1.5: the warm evaluation at most 1.5 × the bare rollouts)",
+        "warm_over_bare": ratios,
+    }
+    return {"checkpoint_eval": entry(min(1.0 / r for r in ratios.values()), round(1 / 1.5, 4), details)}
+
+
 BENCHMARKS: dict[str, Callable[[dict[str, Any]], dict[str, dict[str, Any]]]] = {
     "r2_curve": bench_r2_curve,
     "rollouts": bench_rollouts,
@@ -369,6 +390,7 @@ BENCHMARKS: dict[str, Callable[[dict[str, Any]], dict[str, dict[str, Any]]]] = {
     "ray": bench_ray,
     "one_writer": bench_one_writer,
     "checkpoint_share": bench_checkpoint_share,
+    "checkpoint_eval": bench_checkpoint_eval,
 }
 EXPECTED = {
     "r2_curve": 50.0,
@@ -377,6 +399,7 @@ EXPECTED = {
     "workers": 1.8,
     "ray": 0.9,
     "one_writer": 0.95,
+    "checkpoint_eval": round(1 / 1.5, 4),
 }
 
 

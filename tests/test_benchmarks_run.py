@@ -105,3 +105,24 @@ def test_cost_model_table_covers_every_suite_and_profile():
     markdown = cost_model.markdown(rows)
     assert markdown.count("\n") == len(rows) + 1
     assert "| gymnasium | smoke |" in markdown and "not measured" in markdown
+
+
+def test_the_checkpoint_evaluation_benchmark_times_every_part_against_the_same_bare_rollouts(run):
+    """At a tiny size: every case's parts, warm and cold, and the bare loop stepping the very same actions."""
+    entries = run.bench_checkpoint_eval({"repeats": 1, "rollouts": 2, "steps": 40})
+    (entry,) = entries.values()
+    check_entry(entry)
+    assert entry["expected"] == ">= 0.6667"
+    cases = entry["details"]["cases"]
+    assert set(cases) == {"arm2d", "arm3d-7dof", "halfcheetah"}
+    for case in cases.values():
+        assert case["rollouts"] == 2 and case["steps"] == 40
+        assert case["bare_action_difference"] == 0.0  # the bare loop makes the collector's very calls
+        for kind in ("warm", "cold", "warm_cpu", "cold_cpu"):
+            parts = case[kind]
+            assert {"rollouts", "storage", "total"} <= set(parts)
+            assert {f"metric:{name}" for name in case["metrics"]} <= set(parts)
+            assert parts["total"] == pytest.approx(sum(v for k, v in parts.items() if k != "total"), abs=1e-3)
+        assert case["messages"] == 2  # the cold checkpoint and one warm one, each written to the store
+    assert cases["arm3d-7dof"]["params"]["dof"] == 7
+    assert entry["ratio"] == pytest.approx(min(1 / c["ratio_warm"] for c in cases.values()), rel=1e-3)
