@@ -198,3 +198,58 @@ class RunRecorder:
     def _end(self, tracked: _Tracked, status: str, error: str | None, seconds: float) -> None:
         tracked.status = status
         self.outcomes.append(CellOutcome(tracked.cell.id, status, error, seconds))
+
+
+class RecorderSet:
+    """Several runs' recorders as one (``synbench robustness``: a run per protocol, each its own store).
+
+    Each message goes to the recorder of the run its cell belongs to, so every store keeps its one
+    writer, this process.
+
+    Args:
+        recorders: one per run; no cell may belong to two of them.
+
+    Raises:
+        ValueError: a cell in two runs.
+    """
+
+    def __init__(self, recorders: list[RunRecorder]) -> None:
+        self.recorders = recorders
+        self.owner = {cell_id: r for r in recorders for cell_id in r.cells}
+        if len(self.owner) != sum(len(r.cells) for r in recorders):
+            raise ValueError("a cell belongs to two of the runs recorded together")
+        self.dropped = 0
+        """Messages of a cell that none of the runs has."""
+        self.by_run: list[list[CellOutcome]] = []
+        """After :meth:`finish`: each run's outcomes, in the order of ``recorders``."""
+
+    def record(self, message: CellMessage) -> None:
+        """Write one message through the recorder of its cell's run."""
+        recorder = self.owner.get(message.cell_id)
+        if recorder is None:
+            self.dropped += 1
+        else:
+            recorder.record(message)
+
+    def lost(self, cell_id: str, reason: str, retrying: bool) -> None:
+        """:meth:`RunRecorder.lost` of the cell's run."""
+        recorder = self.owner.get(cell_id)
+        if recorder is not None:
+            recorder.lost(cell_id, reason, retrying)
+
+    def finish(self) -> list[CellOutcome]:
+        """Every run's :meth:`RunRecorder.finish`, run after run (each run's outcomes: :attr:`by_run`)."""
+        self.by_run = [recorder.finish() for recorder in self.recorders]
+        return [outcome for outcomes in self.by_run for outcome in outcomes]
+
+    def progress(self, elapsed: float) -> Progress:
+        """The runs' progress taken together."""
+        parts = [recorder.progress(elapsed) for recorder in self.recorders]
+        return Progress(
+            sum(p.done_checkpoints for p in parts),
+            sum(p.total_checkpoints for p in parts),
+            {k: v for p in parts for k, v in p.running.items()},
+            [o for p in parts for o in p.finished],
+            elapsed,
+            {k: v for p in parts for k, v in p.cells.items()},
+        )

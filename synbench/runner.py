@@ -12,19 +12,20 @@ import contextlib
 import queue
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 from synbench import provenance
+from synbench.cell_group import CellGroup, group_jobs, item_messages, run_item
 from synbench.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
 from synbench.cells import variability_setting
-from synbench.executors import AttemptLost
+from synbench.executors import AUTO, AttemptLost
 from synbench.planning.plan import Plan
 from synbench.planning.resources import Resources, algorithm_threads, decide_resources
 from synbench.planning.run import plan_run
 from synbench.plugins import Plugins, create_plugin_manager
-from synbench.recorder import CellState, Progress, RunRecorder
+from synbench.recorder import CellState, Progress, RecorderSet, RunRecorder
 from synbench.store import StoreWriter, check_output_dir, exclusive_run
 from synbench.suite import Suite
 from synbench.synergy_analysis import SYNERGY_METRICS
@@ -38,6 +39,7 @@ __all__ = [
     "RunPlan",
     "algorithm_threads",
     "execute",
+    "execute_together",
     "plan_run",
     "run_suite",
     "selected_metrics",
@@ -138,35 +140,99 @@ def _execute(
 ) -> list[CellOutcome]:
     writer = StoreWriter.open(plan.out)
     try:
-        metric_names = selected_metrics(plan.suite, plugins)
-        writer.start_run(
-            {**plan.suite.model_dump(mode="json"), "cells": [c.id for c in plan.cells]},
-            {
-                **provenance.collect(plugins.versions()),
-                "metric_variant": plan.suite.evaluation.variant,
-                "evaluation_variability": variability_setting(plan.suite.evaluation).as_dict(),
-                **_own_variability(plan),
-                **plan.provenance,
-            },
-            [c.as_dict() for c in plan.cells],
-            plugins.metric_table(metric_names).as_dict(),
-        )  # StoreError (one line) on a full disk or a store that turned read-only
-        jobs = [
-            CellJob(
-                c,
-                metric_names,
-                threads[c.algorithm],
-                save_models,
-                plugins.selection,
-                keep or c.keep_models,
-                log_training=log is not None,
-            )
-            for c in plan.to_run
-        ]
+        jobs = _start(writer, plan, plugins, threads, save_models, keep, log is not None)
         recorder = RunRecorder(writer, plan.to_run, log=log)
         return _record(recorder, executor, jobs, workers, on_progress)
     finally:
         writer.close()
+
+
+def _start(
+    writer: StoreWriter,
+    plan: Plan,
+    plugins: Plugins,
+    threads: dict[str, int],
+    save_models: bool,
+    keep: str | None,
+    log_training: bool,
+) -> list[CellJob]:
+    """Record the plan's run in its store; the jobs of its cells to run."""
+    metric_names = selected_metrics(plan.suite, plugins)
+    writer.start_run(
+        {**plan.suite.model_dump(mode="json"), "cells": [c.id for c in plan.cells]},
+        {
+            **provenance.collect(plugins.versions()),
+            "metric_variant": plan.suite.evaluation.variant,
+            "evaluation_variability": variability_setting(plan.suite.evaluation).as_dict(),
+            **_own_variability(plan),
+            **plan.provenance,
+        },
+        [c.as_dict() for c in plan.cells],
+        plugins.metric_table(metric_names).as_dict(),
+    )  # StoreError (one line) on a full disk or a store that turned read-only
+    return [
+        CellJob(
+            c,
+            metric_names,
+            threads[c.algorithm],
+            save_models,
+            plugins.selection,
+            keep or c.keep_models,
+            log_training=log_training,
+        )
+        for c in plan.to_run
+    ]
+
+
+def execute_together(
+    plans: Sequence[Plan],
+    resources: Sequence[Resources],
+    *,
+    workers: int | str = AUTO,
+    executor: str = "local",
+    plugins: Plugins | None = None,
+    on_progress: Callable[[Progress], None] | None = None,
+) -> list[list[CellOutcome]]:
+    """Run several plans' cells at once, the cells of one source together; each plan's outcomes.
+
+    ``synbench robustness``: a plan per protocol, each into its own results directory. The plans' cells
+    that evaluate the same model files (or controller) with the same threads run in one worker
+    (:class:`synbench.cell_group.CellGroup`: each model read once, alike rollouts collected once), and
+    every message is written into its own plan's store by this process, so each store ends exactly as
+    :func:`execute` of its plan alone would leave it (apart from timings).
+
+    Args:
+        plans: the plans, each with its own ``out`` (no cell in two of them).
+        resources: each plan's threads (:func:`synbench.planning.decide_resources` of the plan alone,
+            as :func:`execute` would use them); their workers are not used.
+        workers: groups run at once, or ``"auto"``: min(cores, groups).
+        executor: the registered executor to use.
+        plugins: the loaded plugins; workers rebuild exactly this set from ``plugins.selection``.
+        on_progress: called about once per second with a :class:`Progress` of every plan's cells.
+
+    Raises:
+        ValueError: an invalid ``workers``, or a cell in two plans.
+    """
+    plugins = plugins or create_plugin_manager()
+    runner = plugins.executors.get(executor)
+    for plan in plans:
+        check_output_dir(plan.out)
+    to_run = any(plan.to_run for plan in plans)
+    with contextlib.ExitStack() as stack:
+        if to_run:
+            stack.enter_context(_session(runner))
+        for plan in plans:
+            stack.enter_context(exclusive_run(plan.out))
+        writers = [stack.enter_context(contextlib.closing(StoreWriter.open(p.out))) for p in plans]
+        jobs, recorders = [], []
+        for writer, plan, chosen in zip(writers, plans, resources, strict=True):
+            jobs += _start(writer, plan, plugins, chosen.threads, True, None, False)
+            recorders.append(RunRecorder(writer, plan.to_run))
+        recorder = RecorderSet(recorders)
+        groups = group_jobs(jobs)
+        count = decide_resources([g.jobs[0].cell for g in groups], plugins, workers).workers
+        _record(recorder, runner, groups, count, on_progress, (run_item, item_messages))
+        return recorder.by_run
 
 
 def _own_variability(plan: Plan) -> dict[str, Any]:
@@ -185,13 +251,18 @@ def _own_variability(plan: Plan) -> dict[str, Any]:
 
 
 def _record(
-    recorder: RunRecorder,
+    recorder: RunRecorder | RecorderSet,
     executor: Any,
-    jobs: list[CellJob],
+    jobs: Sequence[Any],
     workers: int,
     on_progress: Callable[[Progress], None] | None,
+    functions: tuple[Callable[..., Any], Callable[..., Any]] = (run_cell, cell_messages),
 ) -> list[CellOutcome]:
-    """Run the jobs on a transport thread; write every message here, in the calling thread, as it comes."""
+    """Run the jobs on a transport thread; write every message here, in the calling thread, as it comes.
+
+    ``functions``: what a worker runs on each job, streaming (``function(job, emit)``) and all at once
+    (``function(job)`` → messages).
+    """
     inbox: queue.Queue = queue.Queue()
     failure: list[BaseException] = []
     stopping = threading.Event()
@@ -203,7 +274,7 @@ def _record(
 
     def transport() -> None:
         try:
-            _transport(executor, jobs, workers, deliver)
+            _transport(executor, jobs, workers, deliver, functions)
         except _Stopped:
             pass
         except BaseException as exc:  # the executor itself failed: re-raised in the calling thread
@@ -251,20 +322,29 @@ def _messages(inbox: queue.Queue) -> Iterator[Any]:
         yield message
 
 
-def _apply(recorder: RunRecorder, message: Any) -> None:
+def _apply(recorder: RunRecorder | RecorderSet, message: Any) -> None:
     if isinstance(message, AttemptLost):
-        recorder.lost(message.item.cell.id, message.reason, message.retrying)
+        item = message.item
+        for cell_id in item.cell_ids if isinstance(item, CellGroup) else (item.cell.id,):
+            recorder.lost(cell_id, message.reason, message.retrying)
     else:
         recorder.record(message)
 
 
-def _transport(executor: Any, jobs: list[CellJob], workers: int, deliver: Callable[[Any], None]) -> None:
+def _transport(
+    executor: Any,
+    jobs: Sequence[Any],
+    workers: int,
+    deliver: Callable[[Any], None],
+    functions: tuple[Callable[..., Any], Callable[..., Any]] = (run_cell, cell_messages),
+) -> None:
     """Run every job on ``executor``: messages streamed where it can (``stream``), else per cell (``map``)."""
+    streaming, at_once = functions
     stream = getattr(executor, "stream", None)
     if callable(stream):
-        stream(run_cell, jobs, workers, deliver)
+        stream(streaming, list(jobs), workers, deliver)
         return
-    for messages in executor.map(cell_messages, jobs, workers):
+    for messages in executor.map(at_once, list(jobs), workers):
         for message in messages:
             deliver(message)
 

@@ -2,16 +2,20 @@
 
 Each protocol of the grid (:data:`synbench.robustness.DEFAULT_GRID`, or the ``--protocol`` names chosen
 from it) is one ``synbench evaluate STORE --set evaluation.…`` into ``DIR/<protocol>`` (no retraining; a
-protocol the store was itself evaluated with reuses the store). Then every claim of the reports (each
-trend along a sweep, each comparison between algorithms on a leaderboard column) is shown with its sign
-and adjusted p under each protocol and its verdict, and written to ``DIR/robustness.json``. Re-running
-the same command skips the protocols' finished cells.
+protocol the store was itself evaluated with reuses the store). The protocols are evaluated together:
+the protocols of one kept cell run in one worker, which reads each model file once per checkpoint and
+collects alike rollouts once (:mod:`synbench.cell_group`), each protocol's store exactly what its own
+``synbench evaluate`` would write. Then every claim of the reports (each trend along a sweep, each
+comparison between algorithms on a leaderboard column) is shown with its sign and adjusted p under each
+protocol and its verdict, and written to ``DIR/robustness.json``. Re-running the same command skips the
+protocols' finished cells.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.console import Console
@@ -21,6 +25,9 @@ from rich.table import Table
 from synbench.cli.blocks import plain
 from synbench.cli.run import _workers_option
 from synbench.executors import AUTO
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.robustness import Protocol
 
 ROBUSTNESS_SCHEMA = "synbench.robustness"
 ROBUSTNESS_SCHEMA_VERSION = 1
@@ -52,17 +59,23 @@ def robustness(
     chosen = [by_name[name] for name in protocols] if protocols else list(DEFAULT_GRID)
     console = Console(stderr=True, quiet=quiet)
     source_protocols = _cell_protocols(store) if _current_metrics(store) else []
+    reused = {
+        p.name
+        for p in chosen
+        if source_protocols and all(p.matches(own) for own in source_protocols)
+    }
+    for name in dict.fromkeys(p.name for p in chosen if p.name in reused):
+        console.print(f"[bold]{name}[/]: the store's own evaluation (reused)", highlight=False)
+    pending = [by_name[name] for name in dict.fromkeys(p.name for p in chosen) if name not in reused]
+    _evaluate(store, out, pending, workers, executor, console)
     stores: dict[str, Path] = {}
     seconds: dict[str, float] = {}
     for protocol in chosen:
-        if source_protocols and all(protocol.matches(own) for own in source_protocols):
+        if protocol.name in reused:
             stores[protocol.name], seconds[protocol.name] = store, 0.0
-            console.print(f"[bold]{protocol.name}[/]: the store's own evaluation (reused)", highlight=False)
-            continue
-        stores[protocol.name] = _evaluate(
-            store, out / protocol.name, protocol.sets, workers, executor, console
-        )
-        seconds[protocol.name] = _cell_seconds(stores[protocol.name])
+        else:
+            stores[protocol.name] = out / protocol.name
+            seconds[protocol.name] = _cell_seconds(stores[protocol.name])
     reports = {name: _report(path) for name, path in stores.items()}
     rows = robustness_table(reports)
     document = {
@@ -121,34 +134,48 @@ def _cell_protocols(store: Path) -> list[dict]:
 
 
 def _evaluate(
-    store: Path, out: Path, sets: tuple[str, ...], workers: str, executor: str, console: Console
-) -> Path:
-    """``synbench evaluate STORE --set … --out OUT``, in this process; returns OUT."""
+    store: Path, out: Path, protocols: list[Protocol], workers: str, executor: str, console: Console
+) -> None:
+    """``synbench evaluate STORE --set … --out OUT/<protocol>`` of every protocol, together, in this process.
+
+    Each protocol is planned as its own evaluation (its own store, its cells' own ids and settings; the
+    model files loaded once for all the plans), and their cells run at once
+    (:func:`synbench.runner.execute_together`): the protocols of one kept cell in one worker, each model
+    file read once per checkpoint and alike rollouts collected once, each protocol's numbers its own.
+    """
     from synbench.cli.run import ProgressLines, _print_line, print_plan
     from synbench.errors import SynbenchError
     from synbench.planning import EvaluateOptions, decide_resources, plan_evaluation
     from synbench.plugins import load_plugins
-    from synbench.runner import execute
+    from synbench.runner import execute_together
 
     plugins = load_plugins()
-    plan = plan_evaluation([store], EvaluateOptions(sets=sets, name=out.name, out=out), plugins)
-    resources = decide_resources(plan.to_run, plugins, workers)
-    print_plan(console, plan, resources)
-    if plan.to_run:
-        outcomes = execute(
-            plan,
-            resources=resources,
-            executor=executor,
-            plugins=plugins,
-            on_progress=None if console.quiet else ProgressLines(_print_line),
-        )
-        failed = [o for o in outcomes if o.status != "done"]
+    checked: dict = {}  # every model file loaded once, for all the protocols' plans
+    plans = []
+    for protocol in protocols:
+        options = EvaluateOptions(sets=protocol.sets, name=protocol.name, out=out / protocol.name)
+        plans.append(plan_evaluation([store], options, plugins, checked))
+    resources = [decide_resources(plan.to_run, plugins, workers) for plan in plans]
+    for plan, chosen in zip(plans, resources, strict=True):
+        print_plan(console, plan, chosen)
+    running = [(plan, chosen) for plan, chosen in zip(plans, resources, strict=True) if plan.to_run]
+    if not running:
+        return
+    outcomes = execute_together(
+        [plan for plan, _ in running],
+        [chosen for _, chosen in running],
+        workers=workers,
+        executor=executor,
+        plugins=plugins,
+        on_progress=None if console.quiet else ProgressLines(_print_line),
+    )
+    for (plan, _), found in zip(running, outcomes, strict=True):
+        failed = [o for o in found if o.status != "done"]
         if failed:
             raise SynbenchError(
-                f"{out}: {len(failed)} of {len(outcomes)} cells failed ({failed[0].cell_id}: "
+                f"{plan.out}: {len(failed)} of {len(found)} cells failed ({failed[0].cell_id}: "
                 f"{failed[0].error}); re-run the same command to retry them"
             )
-    return out
 
 
 def _cell_seconds(path: Path) -> float:

@@ -43,8 +43,17 @@ from synbench.toml_values import same_value
 __all__ = ["EvaluateOptions", "parse_settings", "plan_evaluation"]
 
 
-def plan_evaluation(inputs: Sequence[Path], options: EvaluateOptions, plugins: Plugins | None = None) -> Plan:
+def plan_evaluation(
+    inputs: Sequence[Path],
+    options: EvaluateOptions,
+    plugins: Plugins | None = None,
+    checked: dict[str, dict[str, Any]] | None = None,
+) -> Plan:
     """Find, check and load every checkpoint behind ``inputs``; plan their evaluation. Nothing is written.
+
+    ``checked``: model files already loaded and checked by an earlier plan of this process (``synbench
+    robustness`` plans one evaluation per protocol of the same models), filled in here; a file found in
+    it is not loaded again.
 
     Raises:
         SynbenchError: a bad path, an unreadable or unloadable model file, a checkpoint without a known step,
@@ -76,7 +85,8 @@ def plan_evaluation(inputs: Sequence[Path], options: EvaluateOptions, plugins: P
         )
     assign_seeds(configured)
     suite = _evaluation_suite(configured, options, settings, suite_file, runs)
-    cells = [_cell(c, suite, plugins, options) for c in configured]
+    checked = {} if checked is None else checked
+    cells = [_cell(c, suite, plugins, options, checked) for c in configured]
     notes = [note for run in runs for note in run.notes]
     provenance = {
         "evaluated": {
@@ -188,7 +198,13 @@ def _kept_sweep(
     return None
 
 
-def _cell(c: Configured, suite: Suite, plugins: Plugins, options: EvaluateOptions) -> Cell:
+def _cell(
+    c: Configured,
+    suite: Suite,
+    plugins: Plugins,
+    options: EvaluateOptions,
+    checked: dict[str, dict[str, Any]],
+) -> Cell:
     where = f"{c.run.origin} ('{c.label}')"
     entry = next(i for i, a in enumerate(suite.agents) if a.label == c.label)
     evaluation = suite.evaluation_for(entry)
@@ -198,7 +214,7 @@ def _cell(c: Configured, suite: Suite, plugins: Plugins, options: EvaluateOption
     if c.controller:
         schedule, checkpoints = Schedule(0, (0,)), None
     else:
-        checkpoints = _checkpoints(c, algorithm, agent, params, info, options)
+        checkpoints = _checkpoints(c, algorithm, agent, params, info, options, checked)
         steps = tuple(cp["step"] for cp in checkpoints)
         schedule = Schedule(steps[-1], steps)
     source = {"kind": c.run.kind, "origin": str(c.run.origin), **c.run.details}
@@ -240,26 +256,39 @@ def _cell(c: Configured, suite: Suite, plugins: Plugins, options: EvaluateOption
 
 
 def _checkpoints(
-    c: Configured, algorithm: Any, agent: Any, params: dict[str, Any], info: Any, options: EvaluateOptions
+    c: Configured,
+    algorithm: Any,
+    agent: Any,
+    params: dict[str, Any],
+    info: Any,
+    options: EvaluateOptions,
+    checked: dict[str, dict[str, Any]],
 ) -> list[dict[str, Any]]:
-    """Every model file of a run loaded once, with its step; in training order, one per step."""
-    env = agent.make_env(params)
+    """Every model file of a run loaded once, with its step; in training order, one per step.
+
+    ``checked``: what an earlier plan found of a file (keyed by all that decides it), taken as found.
+    """
+    env: Any = None
     found: list[dict[str, Any]] = []
     try:
         for path in c.run.files:
-            policy = load_checked(algorithm, path, info, env, c.hyperparameters)
-            step, source = _step(path, policy, c.run, options)
-            found.append(
-                {
+            decides = [str(Path(path).resolve()), c.algorithm, params, c.hyperparameters, options.step]
+            key = json.dumps([*decides, c.run.steps.get(path)], sort_keys=True, default=str)
+            if key not in checked:
+                env = agent.make_env(params) if env is None else env
+                policy = load_checked(algorithm, path, info, env, c.hyperparameters)
+                step, source = _step(path, policy, c.run, options)
+                checked[key] = {
                     "step": step,
                     "path": str(Path(path).resolve()),
                     "sha256": sha256_of(path),
                     "bytes": Path(path).stat().st_size,
                     "step_source": source,
                 }
-            )
+            found.append(dict(checked[key]))
     finally:
-        env.close()
+        if env is not None:
+            env.close()
     return _in_order(found, c.run)
 
 
