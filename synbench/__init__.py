@@ -67,6 +67,7 @@ from synbench.parameter_kinds import integer as check_int
 from synbench.parameter_kinds import layers as check_layers
 from synbench.parameter_kinds import number as check_number
 from synbench.parameter_kinds import string as check_str
+from synbench.performance_kinds import PERFORMANCE_KINDS
 from synbench.randomness import env_rng_owners, preserved_random_state
 from synbench.rollout import RolloutBatch
 from synbench.signals import SIGNALS, Signal
@@ -76,6 +77,7 @@ from synbench.variability import NO_VARIABILITY, Variability
 __all__ = [
     "NO_VARIABILITY",
     "PARAMETER_KINDS",
+    "PERFORMANCE_KINDS",
     "REDUCTIONS",
     "REGIONS",
     "SIGNALS",

@@ -38,6 +38,9 @@ import numpy as np
 from synbench import signals as _signals
 from synbench.parameters import ParameterSpec as ParameterSpec  # re-exported: part of the contract
 from synbench.parameters import resolve_parameters as resolve_parameters
+from synbench.performance_kinds import PERFORMANCE_KINDS as PERFORMANCE_KINDS
+from synbench.performance_kinds import TASK_SCORE_KINDS as TASK_SCORE_KINDS
+from synbench.performance_kinds import agent_info_problem
 from synbench.variability import NO_VARIABILITY, Variability
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -87,8 +90,8 @@ class AgentInfo:
         actuator_names: names in action-index order (spatial-synergy labels); ``len == J``.
         joint_names: the actuated joints, in the same order.
         dt: seconds per env step.
-        performance: the task's performance measure: ``"distance"`` (m, higher is better),
-            ``"tracking_rms"`` (m, lower) or ``"height_rms"`` (m, lower).
+        performance: the task's performance measure: ``"distance"``, ``"tracking_rms"``, ``"return"``, …,
+            one of :data:`PERFORMANCE_KINDS` (docs/metrics.md §4).
         window: the synergy window of its task.
         tracked_site: deprecated, informational only: the name of the tracked point. Controllers read the
             env's :class:`~synbench.capabilities.TrackedPoint` capability instead (docs/plugins.md).
@@ -106,6 +109,8 @@ class AgentInfo:
             ``energy_measure = "energy_ref"`` (``qpos``); a ``distance`` performance and
             ``performance_energy`` (``forward_velocity``). A ``distance`` synergy window needs
             ``forward_velocity``: such an agent declares a ``fixed`` window.
+        posture_joints: the joints (from ``joint_names``) whose angles make the task's posture (a hand's
+            fingers), for the postural synergy metrics (docs/metrics.md §13); ``()``: none.
     """
 
     name: str
@@ -113,12 +118,13 @@ class AgentInfo:
     actuator_names: tuple[str, ...]
     joint_names: tuple[str, ...]
     dt: float
-    performance: Literal["distance", "tracking_rms", "height_rms"]
+    performance: Literal["distance", "tracking_rms", "height_rms", "return", "success", "score", "cost"]
     window: WindowSpec
     tracked_site: str | None = None
     gymnasium_id: str | None = None
     joint_pairs: Mapping[str, tuple[str, str]] = field(default_factory=dict)
     unavailable_signals: tuple[str, ...] = ()
+    posture_joints: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         """Only signals that may be declared unavailable are (see :data:`synbench.signals.SIGNALS`)."""
@@ -130,6 +136,10 @@ class AgentInfo:
                 "unavailable (docs/plugins.md#signals)"
             )
         object.__setattr__(self, "unavailable_signals", tuple(self.unavailable_signals))
+        problem = agent_info_problem(self.name, self.performance, self.posture_joints, self.joint_names)
+        if problem:
+            raise ValueError(problem)
+        object.__setattr__(self, "posture_joints", tuple(self.posture_joints))
 
 
 @runtime_checkable
@@ -138,7 +148,9 @@ class Agent(Protocol):
 
     Optional: ``make_render_env(params, *, width, height)``, which offers the
     :class:`~synbench.capabilities.RenderEnv` capability (``synbench render``); the env itself may offer
-    capabilities through ``synbench_capabilities()`` (see :mod:`synbench.capabilities`).
+    capabilities through ``synbench_capabilities()`` (see :mod:`synbench.capabilities`); and
+    ``id_parameters(params) -> Mapping``, the parameters as a cell id hashes them (default: all), so
+    results stored before a parameter was added or changed keep their ids (``synbench.cell.id_parameters``).
     """
 
     name: str
@@ -512,8 +524,8 @@ class Metric(Protocol):
         run_level: a tuple of :class:`synbench.RunLevel` — how the series of checkpoint values becomes
             run-level values (leaderboard columns); default: one value under ``name``, the final
             checkpoint's. ``()`` declares no run-level value.
-        direction_by_task / label_by_task: overrides of ``direction`` / ``label`` per performance kind
-            (``"distance"``, ``"tracking_rms"``, ``"height_rms"``).
+        direction_by_task / label_by_task / unit_by_task: overrides of ``direction`` / ``label`` /
+            ``unit`` per performance kind (:data:`PERFORMANCE_KINDS`).
         check_tolerance: the default tolerance rule of ``synbench check`` (docs/ci.md) for all its
             run-level values, e.g. ``"abs:0.5"``, or a mapping run-level name → rule.
     """

@@ -65,6 +65,8 @@ class Cell:
         device: torch device.
         actuators: actuator names in action order (``AgentInfo.actuator_names``; spatial-synergy labels).
         joint_pairs: the agent's named joint pairs as indices into ``actuators`` (e.g. ``gait_phase``).
+        posture_joints: the agent's posture joints (``AgentInfo.posture_joints``) as indices into
+            ``actuators`` (the columns of ``qpos``), for the postural synergy figures (not part of the id).
         dt: seconds per env step.
         sweep: ``(parameter, value)`` if this configuration is one value of a suite's sweep, else ``None``.
         keep_models: ``training.keep_models``, which model files the run keeps (not part of the id).
@@ -95,6 +97,7 @@ class Cell:
     keep_models: str = "all"
     episode_steps: int | None = None
     evaluated: dict[str, Any] | None = None
+    posture_joints: tuple[int, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (the store's ``spec_json``)."""
@@ -180,6 +183,17 @@ def id_evaluation_table(evaluation: Evaluation) -> dict[str, Any]:
         if table.get(key) == default:
             del table[key]
     return table
+
+
+def id_parameters(agent: Any, params: Mapping[str, Any]) -> dict[str, Any]:
+    """An agent's resolved parameters as a cell id hashes them: its ``id_parameters(params)`` if it has one.
+
+    An agent whose parameters were added or changed after results were stored maps them to what those
+    results hashed (a parameter at a default that changes nothing left out, an automatic value given as
+    the number it chose), so that existing suites keep their cell ids; by default every parameter.
+    """
+    convert = getattr(agent, "id_parameters", None)
+    return dict(params) if not callable(convert) else dict(convert(dict(params)))
 
 
 def id_hyperparameters(algorithm: Any, hyperparameters: Mapping[str, Any]) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from synbench.cell import (
     cell_id,
     id_evaluation_table,
     id_hyperparameters,
+    id_parameters,
     training_payload,
 )
 from synbench.cell_schedules import Schedules, TrainingPlace
@@ -156,6 +157,8 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
             hyper_for,
             partial(hyperparameter_location, suite, config),
         )
+        id_params = id_parameters(agent, params)
+        posture = tuple(info.joint_names.index(name) for name in info.posture_joints)
         for algo_name in runs:
             hyper = hyper_for[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)
@@ -164,7 +167,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                 # the id hashes the suite's own tables, so ids stay stable however the settings are
                 # represented (an entry's own variability is hashed as part of its evaluation table)
                 payload = training_payload(
-                    config.name, params, algo_name, id_hyper, seed, training, evaluation
+                    config.name, id_params, algo_name, id_hyper, seed, training, evaluation
                 )
                 cells.append(
                     Cell(
@@ -185,6 +188,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
                         sweep=config.sweep,
                         keep_models=training.keep_models,
                         episode_steps=episode_steps,
+                        posture_joints=posture,
                     )
                 )
     if not cells:

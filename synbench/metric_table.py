@@ -229,8 +229,9 @@ class RunMetricDefinition:
         source: the per-checkpoint metric whose series it reduces.
         reduce: the reduction's name (a callable's qualified name for a custom reduction).
         column, tasks, respects_flags: see :class:`RunLevel`.
-        label_by_task, direction_by_task: overrides per performance kind (e.g. ``performance`` is a
-            distance, higher, for running tasks and an RMS error, lower, for tracking tasks).
+        label_by_task, direction_by_task, unit_by_task: overrides per performance kind (e.g.
+            ``performance`` is a distance, m, higher, for running tasks, an RMS error, m, lower, for
+            tracking tasks and a success rate, dimensionless, higher, where the agent says).
     """
 
     name: str
@@ -245,6 +246,7 @@ class RunMetricDefinition:
     respects_flags: bool = False
     label_by_task: Mapping[str, str] = field(default_factory=dict)
     direction_by_task: Mapping[str, Direction] = field(default_factory=dict)
+    unit_by_task: Mapping[str, str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form (the store's and the report's ``metrics`` entries)."""
@@ -252,6 +254,7 @@ class RunMetricDefinition:
         data["tasks"] = None if self.tasks is None else list(self.tasks)
         data["label_by_task"] = dict(self.label_by_task)
         data["direction_by_task"] = dict(self.direction_by_task)
+        data["unit_by_task"] = dict(self.unit_by_task)
         return data
 
     def shown_for(self, task: str) -> bool:
@@ -266,6 +269,10 @@ class RunMetricDefinition:
         """The column heading on a task of performance kind ``task``."""
         return self.label_by_task.get(task, self.label)
 
+    def unit_for(self, task: str) -> str:
+        """The unit on a task of performance kind ``task``."""
+        return self.unit_by_task.get(task, self.unit)
+
 
 @dataclass(frozen=True)
 class CheckpointMetricDefinition:
@@ -277,10 +284,13 @@ class CheckpointMetricDefinition:
     direction: Direction
     description: str
     direction_by_task: Mapping[str, Direction] = field(default_factory=dict)
+    unit_by_task: Mapping[str, str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
-        return {**asdict(self), "direction_by_task": dict(self.direction_by_task)}
+        data = {**asdict(self), "direction_by_task": dict(self.direction_by_task)}
+        data["unit_by_task"] = dict(self.unit_by_task)
+        return data
 
 
 @dataclass(frozen=True)
@@ -359,9 +369,16 @@ def build_metric_table(metrics: Iterable[Any], plugin_of: Callable[[str], str] |
         by_task = {k: _direction(v, owner) for k, v in dict(getattr(metric, "direction_by_task", {})).items()}
         label = getattr(metric, "label", None) or metric.name
         label_by_task = dict(getattr(metric, "label_by_task", {}) or {})
+        unit_by_task = {str(k): str(v) for k, v in dict(getattr(metric, "unit_by_task", {}) or {}).items()}
         checkpoint.append(
             CheckpointMetricDefinition(
-                metric.name, label, metric.unit, direction, metric.description, by_task
+                metric.name,
+                label,
+                metric.unit,
+                direction,
+                metric.description,
+                by_task,
+                unit_by_task=unit_by_task,
             )
         )
         for level in declared_run_levels(metric):
@@ -394,6 +411,7 @@ def build_metric_table(metrics: Iterable[Any], plugin_of: Callable[[str], str] |
                     respects_flags=level.respects_flags,
                     label_by_task=label_by_task if final and level.label is None else {},
                     direction_by_task=by_task if inherits else {},
+                    unit_by_task=unit_by_task if level.unit is None else {},
                 )
             )
     return MetricTable(tuple(checkpoint), tuple(run), reducers)

@@ -127,6 +127,16 @@ SIGNALS: tuple[Signal, ...] = (
         False,
     ),
     Signal(
+        "task_score",
+        "()",
+        "the task's own (a success flag: 1 or 0)",
+        "the task's performance measure of the rollout so far, after the step: a success flag (1: the task "
+        "is achieved at this step) or a value the env reports (itself, or its mean or sum over the steps so "
+        "far, as the agent says); read after a rollout's last step; required by the `success`, `score` and "
+        "`cost` performance",
+        False,
+    ),
+    Signal(
         "contacts",
         "(C,)",
         "1 (touching) or 0",

@@ -24,9 +24,38 @@ PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
     "distance": "higher",
     "tracking_rms": "lower",
     "height_rms": "lower",
+    "return": "higher",
+    "success": "higher",
+    "score": "higher",
+    "cost": "lower",
 }
-PERFORMANCE_UNITS = {"distance": "m", "tracking_rms": "m", "height_rms": "m"}
-PERFORMANCE_LABELS = {"distance": "distance", "tracking_rms": "RMS error", "height_rms": "RMS error"}
+"""Performance kind (``AgentInfo.performance``, :data:`synbench.api.PERFORMANCE_KINDS`) → better direction."""
+PERFORMANCE_UNITS = {
+    "distance": "m",
+    "tracking_rms": "m",
+    "height_rms": "m",
+    "return": "",  # the env's reward units
+    "success": "",  # a rate, 0 to 1
+    "score": "",  # the task's own units
+    "cost": "",
+}
+PERFORMANCE_LABELS = {
+    "distance": "distance",
+    "tracking_rms": "RMS error",
+    "height_rms": "RMS error",
+    "return": "return",
+    "success": "success rate",
+    "score": "score",
+    "cost": "cost",
+}
+PER_ENERGY_KINDS = ("distance", "return", "success", "score")
+"""The kinds whose performance per energy is ``performance_energy`` (higher is better: a distance, a
+return, a success rate or a score per unit of energy)."""
+EE_INDEX_KINDS = ("tracking_rms", "cost")
+"""The kinds whose E-E index is (1 / performance) / energy: an error or a cost, lower is better."""
+NON_NEGATIVE_KINDS = ("return", "score")
+"""Kinds whose per-energy ratio applies only where every rollout's value is >= 0: a negative numerator
+would rank spending more energy as better."""
 
 
 def _extra(name: str) -> tuple[RunLevel, ...]:
@@ -35,14 +64,31 @@ def _extra(name: str) -> tuple[RunLevel, ...]:
 
 
 def performance_per_rollout(batch: RolloutBatch, agent: AgentInfo) -> np.ndarray | None:
-    """The task performance of each rollout, shape (R,): distance (m) or RMS error (m).
+    """The task performance of each rollout, shape (R,), per the agent's performance kind.
 
-    ``None`` for a ``distance`` task whose agent declares ``forward_velocity`` unavailable.
+    ``distance`` (m), ``tracking_rms``/``height_rms`` (RMS error, m), ``return`` (Σ r, reward units),
+    ``success`` (1.0 or 0.0: the ``task_score`` flag after the last step), ``score``/``cost`` (the
+    ``task_score`` value after the last step). ``None`` for a ``distance`` task whose agent declares
+    ``forward_velocity`` unavailable.
+
+    Raises:
+        ValueError: an error-based or score-based kind whose env reports no ``task_error`` /
+            ``task_score`` signal.
     """
-    if agent.performance == "distance":
+    kind = agent.performance
+    if kind == "distance":
         if batch.forward_velocity is None:
             return None
         return energy.distance(batch.forward_velocity, batch.dt)
+    if kind == "return":
+        return energy.episode_return(batch.reward)
+    if kind in ("success", "score", "cost"):
+        if batch.task_score is None:
+            raise ValueError(
+                f"agent '{agent.name}' declares performance '{kind}' but its env reports no 'task_score' "
+                "signal"
+            )
+        return energy.success(batch.task_score) if kind == "success" else energy.final_score(batch.task_score)
     if batch.task_error is None:
         raise ValueError(
             f"agent '{agent.name}' declares performance '{agent.performance}' but its env "
@@ -58,10 +104,16 @@ class Performance:
     name: str = "performance"
     direction: Direction = "higher"
     unit: str = "m"
-    description: str = "running: distance Σ v_x·dt (m, higher); tracking/squat: RMS error (m, lower)"
+    description: str = (
+        "running: distance Σ v_x·dt (m, higher); tracking/squat: RMS error (m, lower); else as the agent "
+        "says: return Σ r, success rate, a score (higher) or a cost (lower)"
+    )
     label: str = "performance"
     label_by_task: Mapping[str, str] = field(default_factory=lambda: dict(PERFORMANCE_LABELS))
     direction_by_task: Mapping[str, Direction] = field(default_factory=lambda: dict(PERFORMANCE_DIRECTIONS))
+    unit_by_task: Mapping[str, str] = field(
+        default_factory=lambda: {k: u for k, u in PERFORMANCE_UNITS.items() if u != "m"}
+    )
     run_level: tuple[RunLevel, ...] = (
         RunLevel("performance"),
         RunLevel(
@@ -210,52 +262,67 @@ class EnergyIndex:
 
 @dataclass(frozen=True)
 class PerformanceEnergy:
-    """Performance / energy for running tasks (m/J); not applicable to tracking tasks."""
+    """Performance / energy where higher performance is better (:data:`PER_ENERGY_KINDS`): m/J running."""
 
     name: str = "performance_energy"
     direction: Direction = "higher"
     unit: str = "m/J"
-    description: str = "performance / energy (running tasks), per rollout then averaged"
+    description: str = (
+        "performance / energy (running: distance; also a return, success rate or score), per rollout then "
+        "averaged"
+    )
     label: str = "perf./energy"
-    run_level: tuple[RunLevel, ...] = (RunLevel("performance_energy", tasks=("distance",)),)
+    unit_by_task: Mapping[str, str] = field(
+        default_factory=lambda: {k: "1/J" for k in PER_ENERGY_KINDS if k != "distance"}
+    )
+    run_level: tuple[RunLevel, ...] = (RunLevel("performance_energy", tasks=PER_ENERGY_KINDS),)
 
     def measure(self, context: CheckpointContext) -> float | None:
-        """Mean over rollouts of distance / energy (``settings.energy_measure``).
+        """Mean over rollouts of performance / energy (``settings.energy_measure``).
 
-        ``None`` for error-based tasks (their index is ``ee_index``), a zero energy, or where the distance
-        or the energy was not measured (an unavailable signal).
+        ``None`` for error-based tasks (their index is ``ee_index``), a zero energy, where the performance
+        or the energy was not measured (an unavailable signal), or for a return or score that is negative
+        in some rollout (:data:`NON_NEGATIVE_KINDS`).
         """
         batch, agent, settings = context.batch, context.agent, context.settings
-        if agent.performance != "distance":
+        if agent.performance not in PER_ENERGY_KINDS:
             return None
         spent = energy_per_rollout(batch, agent, settings.energy_measure)
         performance = performance_per_rollout(batch, agent)
         if spent is None or performance is None or np.any(spent <= 0):
+            return None
+        if agent.performance in NON_NEGATIVE_KINDS and np.any(performance < 0):
             return None
         return float(energy.performance_energy(performance, spent).mean())
 
 
 @dataclass(frozen=True)
 class EEIndex:
-    """E-E index (1 / RMS error) / energy for tracking tasks (thesis §2.3.1.3)."""
+    """E-E index (1 / RMS error) / energy for tracking tasks (thesis §2.3.1.3), (1 / cost) / energy."""
 
     name: str = "ee_index"
     direction: Direction = "higher"
     unit: str = "1/(m·J)"
-    description: str = "(1 / RMS tracking error) / energy (tracking tasks)"
+    description: str = "(1 / RMS tracking error) / energy (tracking tasks; a cost task: (1 / cost) / energy)"
     label: str = "E-E index"
-    run_level: tuple[RunLevel, ...] = (RunLevel("ee_index", tasks=("tracking_rms",)),)
+    unit_by_task: Mapping[str, str] = field(default_factory=lambda: {"cost": "1/J"})
+    run_level: tuple[RunLevel, ...] = (RunLevel("ee_index", tasks=EE_INDEX_KINDS),)
 
     def measure(self, context: CheckpointContext) -> float | None:
-        """Mean over rollouts; ``None`` for tasks without a tracking error."""
+        """Mean over rollouts; ``None`` for other tasks, and where an error, a cost or the work is <= 0."""
         batch, agent = context.batch, context.agent
-        if agent.performance != "tracking_rms" or batch.task_error is None or batch.work is None:
+        if agent.performance not in EE_INDEX_KINDS or batch.work is None:
             return None
+        if agent.performance == "tracking_rms":
+            if batch.task_error is None:
+                return None
+            error = energy.rms_error(batch.task_error)
+        else:
+            error = performance_per_rollout(batch, agent)
         work = energy.work_from_steps(batch.work)
-        rms = energy.rms_error(batch.task_error)
-        if np.any(work <= 0) or np.any(rms <= 0):
+        if error is None or np.any(work <= 0) or np.any(error <= 0):
             return None
-        return float(energy.ee_index(rms, work).mean())
+        return float(energy.ee_index(error, work).mean())
 
 
 def _pair_indices(agent: AgentInfo, key: str) -> tuple[int, int] | None:

@@ -232,7 +232,14 @@ def test_the_signal_table_is_what_the_api_the_batch_and_the_capabilities_use():
         "qpos",
         "forward_velocity",
     )
-    assert set(OPTIONAL_SIGNALS) == {"task_error", "contacts", "tracked_point", "target", "task_jacobian"}
+    assert set(OPTIONAL_SIGNALS) == {
+        "task_error",
+        "task_score",
+        "contacts",
+        "tracked_point",
+        "target",
+        "task_jacobian",
+    }
     batch_fields = {f.name for f in dataclasses.fields(RolloutBatch)} - set(NOT_SIGNALS)
     assert batch_fields == {s.name for s in SIGNALS}
     from synbench.capabilities import CAPABILITIES

@@ -18,7 +18,10 @@ Signals, by what the env is:
   the one env it wraps by the same calls made one substep at a time, which MuJoCo computes bit for bit as
   ``mj_step(nstep=frame_skip)``, and reads each substep's actuator power);
 - ``forward_velocity`` (m/s): the env's own ``info["x_velocity"]``, where it reports one (Gymnasium's
-  locomotion envs: the mean forward velocity of the root over the step, (x_after − x_before) / dt).
+  locomotion envs: the mean forward velocity of the root over the step, (x_after − x_before) / dt);
+- ``task_score``, where the agent's performance reads the env's ``info`` (a success flag, or a named
+  value: :mod:`synbench_gymnasium.performance`): the flag at this step (1.0 or 0.0), or the value itself, or
+  its mean or sum over the rollout's steps so far.
 
 What an env cannot give is declared unavailable (``AgentInfo.unavailable_signals``), never reported as 0.
 """
@@ -26,6 +29,7 @@ What an env cannot give is declared unavailable (``AgentInfo.unavailable_signals
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +38,7 @@ import mujoco
 import numpy as np
 
 from synbench import SIGNALS_KEY, ActuatedJoints, Capability, MujocoModel, SynbenchError
+from synbench_gymnasium.performance import is_number
 
 __all__ = ["EnvDescription", "SynbenchSignals", "describe"]
 
@@ -56,6 +61,8 @@ class EnvDescription:
         forward_velocity: the env reports ``info["x_velocity"]`` after a step.
         episode_steps: ``env.spec.max_episode_steps`` (``None``: no limit).
         unavailable: the required signals this env cannot give.
+        info_keys: the keys of the env's ``info`` after a step, each with whether its value is a finite
+            real scalar (a number or a flag, which ``task_score`` can report).
     """
 
     actuator_names: tuple[str, ...]
@@ -66,6 +73,7 @@ class EnvDescription:
     forward_velocity: bool
     episode_steps: int | None
     unavailable: tuple[str, ...] = field(default=())
+    info_keys: Mapping[str, bool] = field(default_factory=dict)
 
 
 def _mujoco_handles(plant: Any) -> tuple[Any, Any] | None:
@@ -134,6 +142,7 @@ def describe(env: gymnasium.Env) -> EnvDescription:
         forward_velocity=has_velocity,
         episode_steps=limit if isinstance(limit, int) else None,
         unavailable=tuple(k for k in _ORDER if k in unavailable),
+        info_keys={str(k): is_number(v) for k, v in info.items() if k != SIGNALS_KEY},
     )
 
 
@@ -156,6 +165,9 @@ class SynbenchSignals(gymnasium.Wrapper):
             ``actuator_velocity`` and offer ActuatedJoints and MujocoModel.
         measure_work: measure each step's work substep by substep (a Gymnasium ``MujocoEnv``).
         forward_velocity: report ``info["x_velocity"]`` as ``forward_velocity``.
+        score: ``(info key, mode)``: report ``task_score`` from ``info[key]`` after every step, mode
+            ``"flag"`` (1.0 where it is true, else 0.0), ``"final"`` (the value), ``"mean"`` or ``"sum"``
+            (over the rollout's steps so far); ``None``: no ``task_score``.
 
     Attributes:
         substeps_last_step: physics substeps the work measurement saw during the last step (0 where the
@@ -163,10 +175,17 @@ class SynbenchSignals(gymnasium.Wrapper):
     """
 
     def __init__(
-        self, env: gymnasium.Env, *, joints: bool, measure_work: bool, forward_velocity: bool = False
+        self,
+        env: gymnasium.Env,
+        *,
+        joints: bool,
+        measure_work: bool,
+        forward_velocity: bool = False,
+        score: tuple[str, str] | None = None,
     ) -> None:
         super().__init__(env)
-        self._joints, self._forward = joints, forward_velocity
+        self._joints, self._forward, self._score = joints, forward_velocity, score
+        self._score_sum, self._score_steps = 0.0, 0
         self._low = np.asarray(env.action_space.low, dtype=np.float64)
         self._high = np.asarray(env.action_space.high, dtype=np.float64)
         self.substeps_last_step = 0
@@ -249,6 +268,7 @@ class SynbenchSignals(gymnasium.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
         """Reset the env; ``info[SIGNALS_KEY]`` holds the actuated joint angles (``qpos``) where known."""
         obs, info = self.env.reset(seed=seed, options=options)
+        self._score_sum, self._score_steps = 0.0, 0
         info = dict(info)
         info[SIGNALS_KEY] = {"qpos": self._data.qpos[self._qpos_index]} if self._joints else {}
         return obs, info
@@ -278,5 +298,25 @@ class SynbenchSignals(gymnasium.Wrapper):
                     "synbench reads the forward velocity from it"
                 )
             signals["forward_velocity"] = np.float64(info["x_velocity"])
+        if self._score is not None:
+            signals["task_score"] = self._task_score(info)
         info[SIGNALS_KEY] = signals
         return obs, reward, terminated, truncated, info
+
+    def _task_score(self, info: Mapping[str, Any]) -> np.float64:
+        """This step's ``task_score`` from ``info[key]`` (see ``score``)."""
+        key, mode = self._score  # type: ignore[misc]
+        if key not in info or not is_number(info[key]):
+            where = self.env.spec.id if self.env.spec else "the env"
+            raise SynbenchError(
+                f"{where}: reported info[{key!r}] as a number after its first step but not after this one "
+                f"(got {info.get(key, 'nothing')!r}); synbench reads the performance from it"
+            )
+        value = float(np.asarray(info[key], dtype=np.float64))
+        if mode == "flag":
+            return np.float64(1.0 if value else 0.0)
+        self._score_sum += value
+        self._score_steps += 1
+        if mode == "sum":
+            return np.float64(self._score_sum)
+        return np.float64(self._score_sum / self._score_steps if mode == "mean" else value)

@@ -21,10 +21,10 @@ def describe_metrics() -> dict[str, Any]:
     """The registered metrics as one JSON-ready document.
 
     Schema ``synbench.metrics`` version 1: ``{"schema", "schema_version", "reductions": {name: meaning},
-    "checkpoint": [{"name", "label", "unit", "direction", "description", "direction_by_task",
-    "plugin"}], "run": [{"name", "source", "reduce", "label", "unit", "direction", "description",
-    "column", "tasks", "respects_flags", "label_by_task", "direction_by_task"}]}`` in registration
-    (= leaderboard column) order.
+    "checkpoint": [{"name", "label", "unit", "direction", "description", "direction_by_task", "synergy",
+    "unit_by_task", "plugin"}], "run": [{"name", "source", "reduce", "label", "unit", "direction",
+    "description", "column", "tasks", "respects_flags", "label_by_task", "direction_by_task",
+    "unit_by_task"}]}`` in registration (= leaderboard column) order.
     """
     from synbench.metric_table import REDUCTIONS
     from synbench.plugins import create_plugin_manager
@@ -47,6 +47,13 @@ def _direction_text(entry: dict[str, Any]) -> str:
     return entry["direction"] + extra
 
 
+def _unit_text(entry: dict[str, Any]) -> str:
+    """The unit, with the performance kinds that have another: ``m, success: —``."""
+    by_task = entry.get("unit_by_task") or {}
+    extra = "".join(f", {task}: {unit or '—'}" for task, unit in by_task.items() if unit != entry["unit"])
+    return (entry["unit"] or "—") + extra
+
+
 def render(document: dict[str, Any], console: Console) -> None:
     """Print the document of :func:`describe_metrics`: one block per metric, per-checkpoint then run-level.
 
@@ -59,7 +66,7 @@ def render(document: dict[str, Any], console: Console) -> None:
     for entry in document["checkpoint"]:
         rows = [
             ("label", str(entry["label"])),
-            ("unit", str(entry["unit"] or "—")),
+            ("unit", _unit_text(entry)),
             ("better", _direction_text(entry)),
             ("description", str(entry["description"])),
         ]
@@ -70,7 +77,7 @@ def render(document: dict[str, Any], console: Console) -> None:
         shown = "extra" if entry["column"] == "extra" else ", ".join(entry["tasks"] or ["every task"])
         rows = [
             ("label", str(entry["label"])),
-            ("unit", str(entry["unit"] or "—")),
+            ("unit", _unit_text(entry)),
             ("better", _direction_text(entry)),
             ("from", str(entry["source"])),
             ("reduction", entry["reduce"] + (" (flags respected)" if entry["respects_flags"] else "")),
@@ -91,7 +98,7 @@ def markdown(document: dict[str, Any]) -> str:
         "|---|---|---|---|---|",
     ]
     for m in document["checkpoint"]:
-        cells = [f"`{m['name']}`", _md(m["label"]), _md(m["unit"]) or "—", _md(_direction_text(m))]
+        cells = [f"`{m['name']}`", _md(m["label"]), _md(_unit_text(m)), _md(_direction_text(m))]
         lines.append("| " + " | ".join([*cells, _md(m["description"])]) + " |")
     lines += [
         "",
@@ -101,7 +108,7 @@ def markdown(document: dict[str, Any]) -> str:
     for m in document["run"]:
         shown = "extra" if m["column"] == "extra" else ", ".join(m["tasks"] or ["every task"])
         reduce = m["reduce"] + (" (flags respected)" if m["respects_flags"] else "")
-        unit = _md(m["unit"]) or "—"
+        unit = _md(_unit_text(m))
         lines.append(
             f"| `{m['name']}` | `{m['source']}` | {reduce} | {unit} | {_md(_direction_text(m))} | {shown} |"
         )

@@ -5,8 +5,8 @@ R rollouts, T env steps and J actuated joints (see :mod:`synbench.rollout` for t
 Per-rollout metrics return a float64 array of shape ``(R,)``; a checkpoint's value is their mean.
 
 Every metric states whether higher or lower is better, and :data:`DIRECTIONS` records the same for code
-that ranks results. ``gait_phase`` is descriptive (+1 gallop, -1 trot) and has no better direction, so it
-is not in :data:`DIRECTIONS`.
+that ranks results. ``gait_phase`` is descriptive (+1 gallop, -1 trot) and ``final_score`` is a score or a
+cost as the task says, so neither has a better direction of its own or is in :data:`DIRECTIONS`.
 
 Invalid input (wrong number of dimensions, mismatched shapes, NaN or inf, non-positive ``dt``) raises
 :class:`ValueError` naming the argument and the expected shape. This module imports only numpy and the
@@ -27,11 +27,14 @@ __all__ = [
     "energy_index",
     "energy_ref",
     "energy_ref_squat",
+    "episode_return",
+    "final_score",
     "gait_phase",
     "joint_correlation",
     "mechanical_work",
     "performance_energy",
     "rms_error",
+    "success",
     "work_from_steps",
 ]
 
@@ -42,6 +45,8 @@ DIRECTIONS: dict[str, str] = {
     "energy_ref_squat": "lower",
     "energy_index": "lower",
     "distance": "higher",
+    "episode_return": "higher",
+    "success": "higher",
     "rms_error": "lower",
     "performance_energy": "higher",
     "ee_index": "higher",
@@ -237,6 +242,56 @@ def distance(vx: Any, dt: float) -> np.ndarray:
     """
     v = _array(vx, "vx", "(rollouts, steps)", 2)
     return v.sum(axis=1) * _dt(dt)
+
+
+def episode_return(reward: Any) -> np.ndarray:
+    """Undiscounted return per rollout, Σ_t r_t. Higher is better.
+
+    Args:
+        reward: the env's reward, shape (rollouts, steps), in the env's reward units.
+
+    Returns:
+        The return, shape (rollouts,).
+
+    Raises:
+        ValueError: if ``reward`` is not 2-D or has NaN/inf.
+    """
+    return _array(reward, "reward", "(rollouts, steps)", 2).sum(axis=1)
+
+
+def final_score(task_score: Any) -> np.ndarray:
+    """The task's score after each rollout's last step, ``task_score[:, -1]``.
+
+    Args:
+        task_score: the ``task_score`` signal, shape (rollouts, steps): the performance measure of the
+            rollout so far after each step, in the task's own units.
+
+    Returns:
+        Shape (rollouts,).
+
+    Raises:
+        ValueError: if ``task_score`` is not 2-D, has no step, or has NaN/inf.
+    """
+    values = _array(task_score, "task_score", "(rollouts, steps)", 2)
+    if values.shape[1] == 0:
+        raise ValueError("task_score must have at least one step, got shape " + str(values.shape))
+    return values[:, -1].copy()
+
+
+def success(task_score: Any) -> np.ndarray:
+    """Whether each rollout ends in success: 1.0 where its flag after the last step is 1, else 0.0.
+
+    Args:
+        task_score: success flags per step, shape (rollouts, steps), each 1 (achieved) or 0.
+
+    Returns:
+        Shape (rollouts,), 1.0 or 0.0 (a flag ≥ 0.5 counts as 1); the mean over rollouts is the success
+        rate. Higher is better.
+
+    Raises:
+        ValueError: as :func:`final_score`.
+    """
+    return (final_score(task_score) >= 0.5).astype(np.float64)
 
 
 def rms_error(error_vectors: Any) -> np.ndarray:

@@ -11,8 +11,10 @@ import numpy as np
 
 from synbench.api import (
     OPTIONAL_SIGNALS,
+    PERFORMANCE_KINDS,
     REQUIRED_SIGNALS,
     SIGNALS_KEY,
+    TASK_SCORE_KINDS,
     AgentInfo,
     ParameterSpec,
     resolve_parameters,
@@ -92,7 +94,7 @@ def _check_info(agent: Any, info: AgentInfo) -> None:
         f"agent '{agent.name}': {len(info.joint_names)} joint_names but {joints} actuator_names"
     )
     assert info.dt > 0, f"agent '{agent.name}': dt must be > 0 s, got {info.dt}"
-    assert info.performance in ("distance", "tracking_rms", "height_rms"), (
+    assert info.performance in PERFORMANCE_KINDS, (
         f"agent '{agent.name}': unknown performance kind {info.performance!r}"
     )
     window = info.window
@@ -415,7 +417,8 @@ def check_agent(
     - **signals** (:data:`synbench.signals.SIGNALS`): every required one after every step, finite, shaped
       (and those declared in ``AgentInfo.unavailable_signals`` not reported);
       ``task_error`` where the performance is an error, equal to tracked point − target where the env
-      offers a :class:`~synbench.capabilities.TrackedPoint`;
+      offers a :class:`~synbench.capabilities.TrackedPoint`; ``task_score`` where the performance is a
+      success rate, a score or a cost;
     - **capabilities** (:mod:`synbench.capabilities`): well-formed (shapes, finiteness, task axes) and
       consistent with the signals (``ActuatedJoints`` positions and velocities are ``qpos`` and
       ``actuator_velocity``, ``ctrl`` inside its ctrl range, ``MujocoModel`` handles agree); the
@@ -454,9 +457,11 @@ def check_agent(
     try:
         joints = len(info.actuator_names)
         _, step_info = env.reset(seed=3)[0], env.step(np.zeros(joints))[4]
-        if info.performance != "distance":
-            assert "task_error" in step_info[SIGNALS_KEY], (
-                f"{owner}: performance '{info.performance}' needs a 'task_error' signal"
+        needs = {"tracking_rms": "task_error", "height_rms": "task_error"}
+        needs.update(dict.fromkeys(TASK_SCORE_KINDS, "task_score"))
+        if info.performance in needs:
+            assert needs[info.performance] in step_info[SIGNALS_KEY], (
+                f"{owner}: performance '{info.performance}' needs a '{needs[info.performance]}' signal"
             )
         low, high = np.asarray(env.action_space.low, float), np.asarray(env.action_space.high, float)
         unit = np.random.default_rng(0).uniform(-1.0, 1.0, size=(steps, joints))
