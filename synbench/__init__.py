@@ -59,6 +59,7 @@ from synbench.hyperparameters import defaults as hyperparameter_defaults
 from synbench.hyperparameters import hyperparameter
 from synbench.hyperparameters import resolve as resolve_hyperparameters
 from synbench.metric_table import REDUCTIONS, RunLevel
+from synbench.metrics.postures import PostureSynergies, final_postures, posture_synergies
 from synbench.parameter_kinds import KINDS as PARAMETER_KINDS
 from synbench.parameter_kinds import KeyedTypeError, TypeCheck, parameter
 from synbench.parameter_kinds import boolean as check_bool
@@ -101,6 +102,7 @@ __all__ = [
     "ParameterSpec",
     "PluginError",
     "Policy",
+    "PostureSynergies",
     "Register",
     "RenderEnv",
     "Reporter",
@@ -130,10 +132,12 @@ __all__ = [
     "check_str",
     "continuous_action_problem",
     "env_rng_owners",
+    "final_postures",
     "hookimpl",
     "hyperparameter",
     "hyperparameter_defaults",
     "parameter",
+    "posture_synergies",
     "preserved_random_state",
     "region",
     "require",

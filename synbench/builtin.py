@@ -8,6 +8,7 @@ from typing import Any
 from synbench.errors import PluginError
 from synbench.executors import LocalExecutor
 from synbench.hookspecs import Register, hookimpl
+from synbench.posture_metrics import POSTURE_METRICS
 from synbench.ray_executor import RayExecutor
 from synbench.standard_metrics import STANDARD_METRICS
 from synbench.synergy_analysis import SYNERGY_METRICS
@@ -24,6 +25,10 @@ COLUMN_ORDER = (
     "spatial_sa",
     "synergy_count",
     "synergy_count_nmf",
+    "posture_vaf2",
+    "posture_vaf2_chance",
+    "posture_synergies_80",
+    "posture_synergies_90",
     "ucm",
     "ucm_z",
     "ucm_z0",
@@ -65,13 +70,15 @@ def in_column_order(metrics: Iterable[Any], names: Sequence[str]) -> tuple[Any, 
     return tuple(by_name[name] for name in names)
 
 
-METRIC_ORDER = in_column_order((*STANDARD_METRICS, *SYNERGY_METRICS, *SYNERGY_COUNTS), COLUMN_ORDER)
+METRIC_ORDER = in_column_order(
+    (*STANDARD_METRICS, *SYNERGY_METRICS, *SYNERGY_COUNTS, *POSTURE_METRICS), COLUMN_ORDER
+)
 """The core's metric objects in :data:`COLUMN_ORDER`."""
 
 
 @hookimpl
 def register_metrics(register: Register) -> None:
-    """Register the standard metrics (performance, energy, ...) and the synergy metrics (sa, ...)."""
+    """Register the standard metrics (performance, energy, ...), the synergy and the postural metrics."""
     for metric in METRIC_ORDER:
         register(metric)
 

@@ -24,6 +24,7 @@ from matplotlib.figure import Figure
 from synbench import RolloutBatch, TrackedPoint, region
 from synbench_reports.aggregate_views import profile_figure, report_aggregates, sample_efficiency_figure
 from synbench_reports.escaping import mathtext_literal
+from synbench_reports.posture_figures import postural_synergies, postures_over_training
 from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
 from synbench_reports.tables import adjusted_p
 
@@ -657,6 +658,7 @@ def report_figures(report: Report, store_root: Path | None = None) -> Iterator[F
             ("gait", "gait stance diagram", gait_diagram(report, label, store_root)),
             ("phase", "joint phase portrait", phase_portrait(report, label, store_root)),
             ("fingertip", "fingertip path vs target", fingertip_path(report, label, store_root)),
+            ("postures", "postural synergies over training", postures_over_training(report, label)),
         ]
         for name, caption, fig in per_table:
             if fig is not None:
@@ -667,6 +669,9 @@ def report_figures(report: Report, store_root: Path | None = None) -> Iterator[F
             yield FigureItem(
                 f"sweep__{slugify(group[0])}__{slugify(group[1])}", f"{group[0]}: SEA along {group[1]}", fig
             )
+    postural = postural_synergies(report, store_root)  # across tables: one hand's postures, every task
+    if postural is not None:
+        yield FigureItem("postural_synergies", "postural synergies: VAF vs components and loadings", postural)
     for kind in performance_sea_kinds(report):
         fig = performance_sea(report, kind)
         if fig is not None:

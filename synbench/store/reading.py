@@ -106,6 +106,7 @@ class Store(Database):
             cell["checkpoint_schedule"] = spec.get("checkpoints", [])
             for key, empty in (("actuators", []), ("joint_pairs", {}), ("dt", None), ("sweep", None)):
                 cell[key] = spec.get(key, empty)  # recorded since schema 2
+            cell["posture_joints"] = spec.get("posture_joints", [])  # indices into actuators (AgentInfo)
             cell["evaluated"] = spec.get("evaluated")  # synbench evaluate: the model files, not trained
             # the cell's own trial-to-trial variability (evaluation.variability); stores written before it
             # existed evaluated without any
