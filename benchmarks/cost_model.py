@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from synbench import SynbenchError
 from synbench.cells import expand_cells
 from synbench.plugins import create_plugin_manager
 from synbench.suite import load_suite
@@ -72,7 +73,10 @@ def table(throughput: dict[str, Any]) -> list[dict[str, Any]]:
     for path in sorted((ROOT / "suites").glob("*.toml")):
         for profile in PROFILES:
             suite = load_suite(path, profile)
-            cells = expand_cells(suite, plugins)
+            try:
+                cells = expand_cells(suite, plugins)
+            except SynbenchError:  # an optional extra is absent (suites/hands.toml: gymnasium-robotics)
+                cells = []
             sb3 = suite_cost(cells, throughput, {})
             applies = any(c.algorithm in SBX for c in cells)
             sbx = suite_cost(cells, throughput, SBX) if applies else None

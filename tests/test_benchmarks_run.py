@@ -94,8 +94,12 @@ def test_cost_model_table_covers_every_suite_and_profile():
     rows = cost_model.table(throughput)
     suites = {p.stem for p in (BENCHMARKS.parent / "suites").glob("*.toml")}
     assert {(r["suite"], r["profile"]) for r in rows} == {(s, p) for s in suites for p in cost_model.PROFILES}
+    robotics = importlib.util.find_spec("gymnasium_robotics") is not None
     for row in rows:
-        if row["suite"] == "gymnasium":  # its agent's envs are Gymnasium's: no rate measured, no estimate
+        if row["suite"] in ("gymnasium", "hands"):  # the gymnasium agent: no rate measured, no estimate
+            if row["suite"] == "hands" and not robotics:  # without the extra its envs do not exist
+                assert row["cells"] == 0
+                continue
             assert row["cells"] > 0 and row["sb3"] is None and row["sbx"] is None
             continue
         assert row["cells"] > 0 and row["sb3"]["core_hours"] > 0

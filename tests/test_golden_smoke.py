@@ -10,6 +10,7 @@ deliberate change of the numbers must regenerate the golden files and say why in
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import shutil
 import sqlite3
@@ -28,15 +29,22 @@ GOLDEN = REPO / "tests" / "golden"
 STORE_V1 = REPO / "tests" / "data" / "store_v1"
 
 
+EXTRAS = {"hands": "gymnasium_robotics"}
+"""Suites whose envs come with an optional extra (the module that registers them): without it, left out."""
+
+
 def test_every_standard_suite_and_profile_keeps_its_cell_ids():
     golden = json.loads((GOLDEN / "cell_ids.json").read_text())
     plugins = create_plugin_manager()
     seen = {}
+    absent = {s for s, module in EXTRAS.items() if importlib.util.find_spec(module) is None}
     for path in sorted((REPO / "suites").glob("*.toml")):
+        if path.stem in absent:
+            continue
         for profile in [None, *sorted(read_toml(path).get("profiles", {}))]:
             cells = expand_cells(load_suite(path, profile), plugins)
             seen[f"{path.stem}:{profile or '-'}"] = [c.id for c in cells]
-    assert seen.keys() == golden.keys()
+    assert seen.keys() == {k for k in golden if k.partition(":")[0] not in absent}
     for key, ids in golden.items():
         assert seen[key] == ids, key
 
