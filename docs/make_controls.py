@@ -1,50 +1,81 @@
-"""Regenerate docs/controls.md's tables and figures from synbench.controls and synbench.synergy_controls.
+"""Regenerate docs/controls.md's tables and figures from synbench.controls, synbench.validity and co.
 
     .venv/bin/python docs/make_controls.py
 
-The table between the markers of docs/controls.md is checked against this script's output by
-tests/test_docs.py, so it cannot drift from the code.
+The tables between the markers of docs/controls.md are checked against this script's output by
+tests/test_docs.py and tests/test_synergy_sets.py, so they cannot drift from the code.
 """
 
 from __future__ import annotations
 
 import re
 import sys
+from functools import cache
 from pathlib import Path
 
-from synbench import controls, synergy_controls
+from synbench import controls, synergy_controls, validity
 
 DOCS = Path(__file__).resolve().parent
 START, END = "<!-- controls-table:start -->", "<!-- controls-table:end -->"
+CANDIDATES_START, CANDIDATES_END = "<!-- candidates-table:start -->", "<!-- candidates-table:end -->"
 SYNERGY_START, SYNERGY_END = "<!-- synergy-table:start -->", "<!-- synergy-table:end -->"
 
 
-def _area(value: float | None) -> str:
-    return "—" if value is None else f"{value:.2f}"
+def synergy_metrics() -> list:
+    """The registered synergy metrics (each declares a SynergyMeasure), in registration order."""
+    from synbench.plugins import load_plugins
+
+    return [m for m in load_plugins().metrics.in_registration_order() if getattr(m, "synergy", None)]
 
 
-def _negative(entry: dict) -> str:
-    if not entry["applies"]:
+@cache
+def controls_rows() -> tuple[dict, ...]:
+    """The verdicts at the arms' shape (every registered synergy metric, ``sa`` in each R² variant)."""
+    return tuple(validity.validity_table(synergy_metrics()))
+
+
+@cache
+def candidate_rows() -> tuple[dict, ...]:
+    """The verdicts of the chance-corrected spatiotemporal areas tried (synbench.area_candidates)."""
+    from synbench.area_candidates import CANDIDATES
+
+    return tuple(validity.validity_table(CANDIDATES, variants=("reference",)))
+
+
+def _value(value: float | None) -> str:
+    return "—" if value is None else f"{value:.2f}" if abs(value) >= 0.1 or value == 0 else f"{value:.3f}"
+
+
+def _family(row: dict, family: str) -> str:
+    values = row["families"].get(family)
+    return "—" if not values else " / ".join(_value(v) for v in values.values())
+
+
+def _negative(row: dict, name: str) -> str:
+    entry = row["negatives"].get(name)
+    if entry is None:
         return "n/a"
     mark = "ok" if entry["ok"] else "**FAIL**"
-    how = "flagged" if entry["flag"] else _area(entry["area"])
+    how = "flagged" if entry["flagged"] else _value(entry["value"])
     return f"{mark} ({how})"
 
 
-def table_markdown(rows: list[dict]) -> str:
-    """The pass/fail table: one row per metric × protocol."""
-    ks = ", ".join(str(k) for k in controls.LATENTS)
+def table_markdown(rows: tuple[dict, ...] | list[dict]) -> str:
+    """The pass/fail table: one row per metric × protocol, each family's values for k ascending."""
+    shape = controls.ARM_SHAPE
+    ks = ", ".join(str(k) for k in shape.latents())
+    closed = ", ".join(str(k) for k in shape.closed_loop_latents())
     lines = [
-        f"| metric | protocol | area for k = {ks} | ranked by k | still | copies | passes |",
-        "|---|---|---|---|---|---|---|",
+        f"| metric | protocol | matched, k = {ks} | saturating, k = {ks} | closed loop, k = {closed} | "
+        "still | PD hold | copies | verdict |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
-        areas = " / ".join(_area(row["areas"][k]) for k in controls.LATENTS)
-        ranked = "yes" if row["ranked"] else "**no**"
-        verdict = "**pass**" if row["passes"] else "fail"
+        verdict = "**pass**" if row["status"] == "pass" else f"{row['status']}: {'; '.join(row['reasons'])}"
         lines.append(
-            f"| `{row['metric']}` | {row['protocol']} | {areas} | {ranked} | "
-            f"{_negative(row['still'])} | {_negative(row['copies'])} | {verdict} |"
+            f"| `{row['metric']}` | {row['protocol']} | {_family(row, 'matched')} | "
+            f"{_family(row, 'saturating')} | {_family(row, 'closed loop')} | {_negative(row, 'still')} | "
+            f"{_negative(row, 'hold')} | {_negative(row, 'copies')} | {verdict} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -85,7 +116,7 @@ def synergy_figure(path: Path) -> None:
     ):
         image = ax.imshow(data, cmap="viridis", vmin=0, vmax=1, aspect="auto")
         ax.set_xticks(range(3), [f"s{i + 1}" for i in range(3)])
-        ax.set_yticks(range(controls.JOINTS), [f"j{i}" for i in range(controls.JOINTS)])
+        ax.set_yticks(range(synergy_controls.JOINTS), [f"j{i}" for i in range(synergy_controls.JOINTS)])
         ax.set_title(title, fontsize=10)
     fig.colorbar(image, ax=axes, shrink=0.8, label="weight (unit vectors)")
     fig.suptitle(f"k = 3 non-negative synergies: matched cosine similarity {match.similarity:.3f}")
@@ -98,31 +129,36 @@ def _replace(text: str, start: str, end: str, block: str) -> str:
     )
 
 
-def figure(rows: list[dict], path: Path) -> None:
-    """Area against k for every metric, one panel per metric, one line per protocol."""
+def figure(rows: tuple[dict, ...], path: Path) -> None:
+    """Each metric's value against k (matched open-loop family), one panel per metric, a line per protocol."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(12, 3.4), layout="constrained")
-    axes = fig.subplots(1, len(controls.METRICS))
-    for ax, metric in zip(axes, controls.METRICS, strict=True):
+    metrics = list(dict.fromkeys(r["metric"] for r in rows))
+    fig = Figure(figsize=(2.6 * len(metrics), 3.4), layout="constrained")
+    axes = fig.subplots(1, len(metrics))
+    for ax, metric in zip(axes, metrics, strict=True):
         for row in (r for r in rows if r["metric"] == metric):
-            ys = [row["areas"][k] for k in controls.LATENTS]
+            values = row["families"].get("matched") or {}
+            ys = [v for v in values.values()]
             style = "-" if row["protocol"].endswith("noalign") else "--"
             ax.plot(range(len(ys)), ys, style, marker="o", ms=3, label=row["protocol"])
-        ax.set_xticks(range(len(controls.LATENTS)), [str(k) for k in controls.LATENTS])
+        latents = controls.ARM_SHAPE.latents()
+        ax.set_xticks(range(len(latents)), [str(k) for k in latents])
         ax.set_xlabel("latent synergies k")
-        ax.set_title(metric.replace("$", r"\$"), fontsize=10)
-    axes[0].set_ylabel("synergy area")
-    axes[-1].legend(fontsize=6, loc="upper right")
-    fig.suptitle("Synthetic policies with k synergies: a valid area falls with k under every protocol")
-    fig.savefig(path, dpi=110)
+        ax.set_title(metric.replace("$", r"\$"), fontsize=9)
+    axes[0].set_ylabel("value (mean over the control seeds)")
+    axes[-1].legend(fontsize=6, loc="best")
+    fig.suptitle("Controls of unequal strength (open loop, the run's movement): a valid area falls with k, "
+                 "a valid count rises", fontsize=10)
+    fig.savefig(path, dpi=100)
 
 
 def main() -> int:
-    """Write the table into docs/controls.md and the figure into docs/figures/controls.png."""
-    rows = controls.control_table()
+    """Write the tables into docs/controls.md and the figures into docs/figures/."""
+    rows = controls_rows()
     page = DOCS / "controls.md"
     text = _replace(page.read_text(encoding="utf-8"), START, END, table_markdown(rows))
+    text = _replace(text, CANDIDATES_START, CANDIDATES_END, table_markdown(candidate_rows()))
     text = _replace(
         text, SYNERGY_START, SYNERGY_END, synergy_table_markdown(synergy_controls.validation_table())
     )

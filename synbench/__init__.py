@@ -58,7 +58,7 @@ from synbench.hookspecs import Register, hookimpl
 from synbench.hyperparameters import defaults as hyperparameter_defaults
 from synbench.hyperparameters import hyperparameter
 from synbench.hyperparameters import resolve as resolve_hyperparameters
-from synbench.metric_table import REDUCTIONS, RunLevel
+from synbench.metric_table import REDUCTIONS, RunLevel, SynergyMeasure
 from synbench.metrics.postures import PostureSynergies, final_postures, posture_synergies
 from synbench.parameter_kinds import KINDS as PARAMETER_KINDS
 from synbench.parameter_kinds import KeyedTypeError, TypeCheck, parameter
@@ -114,6 +114,7 @@ __all__ = [
     "StochasticPolicy",
     "SuiteError",
     "SynbenchError",
+    "SynergyMeasure",
     "TaskJacobian",
     "TrackedPoint",
     "TrainContext",

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from synbench.metrics import aggregates
+from synbench.report_validity import report_metric_validity
 
-DEFAULT_METRICS = ("performance", "fsa", "sea")
+DEFAULT_METRICS = ("performance", "spatial_sa", "spatial_sea", "fsa", "sea")
 """The metrics ``synbench aggregate`` aggregates unless told others."""
 
 SAMPLE_EFFICIENCY_METRICS = ("performance", "sa")
@@ -104,6 +105,7 @@ def aggregate(
     tasks, raw, dropped, left_out, directions = task_scores(report, metric)
     out: dict[str, Any] = {
         "metric": metric,
+        "validity": report_metric_validity(report, metric),  # None: not a synergy measure
         "tasks": tasks,
         "tasks_left_out": left_out,
         "directions": directions,

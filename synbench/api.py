@@ -540,6 +540,8 @@ class Metric(Protocol):
 
         ``context`` (:class:`synbench.CheckpointContext`) holds the checkpoint's rollouts
         (``context.batch``), agent (``context.agent``), settings (``context.settings``) and step, and what
+        synergy: a :class:`synbench.SynergyMeasure` for a synergy metric: checked on controls of known
+            synergy at each run's protocol and shape (:mod:`synbench.validity`), its columns marked.
         its metrics share: the synergy analysis (``context.analysis``, ``context.window``) and any result
         shared by key (``context.shared(key, compute)``), each computed once per checkpoint.
         """

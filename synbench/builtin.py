@@ -21,10 +21,11 @@ COLUMN_ORDER = (
     "energy",
     "energy_ref",
     "energy_index",
-    "sa",
     "spatial_sa",
+    "sa",
     "synergy_count",
     "synergy_count_nmf",
+    "synergy_count_pa",
     "posture_vaf2",
     "posture_vaf2_chance",
     "posture_synergies_80",
@@ -40,6 +41,8 @@ COLUMN_ORDER = (
     "flagged",
     "window_length",
     "rollout_spread",
+    "movement",
+    "saturation",
 )
 """The core's metrics by name in registration order = the order of leaderboard columns (a plugin's
 metrics follow these)."""

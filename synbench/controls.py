@@ -1,58 +1,114 @@
 """Controls with a known answer for the synergy metrics: synthetic policies of known synergy.
 
-A metric that claims to measure synergy must rank policies whose number of synergies is known, under
-every evaluation protocol, and must not score as coordination what is not. This module makes such
-policies and runs synbench's own per-checkpoint synergy analysis
-(:func:`synbench.synergy_analysis.analyse_synergy`) on them:
+A metric that claims to measure synergy must rank policies whose number of synergies is known, under the
+evaluation protocol and at the shape it is read at, and must not score as coordination what is not. This
+module makes such policies, as hard as trained ones, for any shape (:class:`ControlShape`: joints J,
+rollouts R, window length L, the policies' movement and saturation) and protocol (:class:`ControlProtocol`:
+trial-to-trial variability, alignment):
 
-- **positive controls** (:func:`latent_actions`): J joints driven by k latent oscillators through a fixed
-  mixing matrix M (J × k), the model of the thesis's eq. (1.1.1): rollout r's action is
-  a_r(t) = A · M · diag(c_r) · w(t), w_p(t) = sin(2π t / P_p + φ_p) with fixed periods and phases, and
-  per-rollout amplitudes c_r,p ~ U(0.5, 1.5) (the mixing weights that change between trials), A scaled so
-  that every policy has the same RMS action (:data:`RMS`, whatever k: otherwise a fixed-std noise would be
-  a smaller share of the policies with more latents). The spatiotemporal matrix has rank k and the
-  spatial one rank k, so a valid synergy area falls as k grows (k = 1, 2, 3, J);
-- **negative controls**: a still policy (a ≡ 0: nothing moves) and R copies of one rollout (identical
-  trials of the k = J policy). Neither may score as coordination: the analysis must flag them
-  (near-static, degenerate), or, under a noise that moves them, their area must not exceed that of the
-  k = J policy (no synergy) whose trials differ. The copies do not apply to the spatial SA, a
-  within-movement measure that replicating a rollout leaves unchanged by definition;
-- **protocols** (:data:`PROTOCOLS`): the evaluation choices of the robustness grid
-  (:mod:`synbench.robustness`): no variability, motor noise at three doses, signal-dependent noise, each
-  with the rollouts peak-aligned or not. Noise is drawn as the collector draws it
-  (:func:`synbench.variability.applied_action` from each rollout's Generator).
+- **open-loop positive controls** (:func:`latent_actions`): J joints driven by k latent oscillators
+  through a fixed mixing matrix M (J × k, unit columns), the model of the thesis's eq. (1.1.1): rollout r
+  commands a_r(t) = g · M · diag(c_r) · w(t), w_p(t) = sin(2π t / P_p + φ_p), with per-rollout amplitudes
+  c_r,p = s_p · u_r,p, u ~ U(0.5, 1.5) (the mixing weights that change between trials). The synergies are
+  of **unequal strength**, s_p = 1/p: their variances fall as 1 : 1/4 : 1/9 …, the first carrying most
+  (trained SAC policies on the 7-DOF arm: median λ₂/λ₁ ≈ 0.3, λ₃/λ₂ ≈ 0.5 of their spatial PCA;
+  1/p gives 0.25 and 0.44). The gain g matches the run's movement (:attr:`ControlShape.movement`), and
+  the commands are **clipped at the actuator limits** [−1, 1]; a second family (``saturating``) sets g so
+  that :data:`SATURATING_SHARE` of the samples (or the run's own share, if larger) hit the limits, as
+  bang-bang policies do;
+- **closed-loop positive controls** (:func:`closed_loop_batch`, J ≥ 4): a PD controller tracks the k
+  mixed latents on the first ⌈J/2⌉ joints and holds the others at 0, each joint a damped unit mass driven
+  by the applied action; under noise every command also corrects the noise it caused (feedback), so the
+  commanded actions are a controller's, not a generator's;
+- **negative controls**: a still policy (a ≡ 0), the same PD controller holding every joint at 0 (still,
+  but reacting to the noise), and R copies of one rollout of the k = J policy (identical trials). None
+  may score as coordination: the analysis must flag them (near-static, degenerate), or their value must
+  not read more synergy than the k = J policy (no synergy) whose trials differ. The copies do not apply
+  to a metric that reads the movement within rollouts (:attr:`synbench.api.SynergyMeasure.across_trials`):
+  replicating a rollout leaves it unchanged by definition.
+- **protocols** (:data:`PROTOCOLS`): the evaluation choices of the robustness grid (no variability, motor
+  noise at three doses, signal-dependent noise), each with the rollouts peak-aligned or not. The noise is
+  drawn as the collector draws it, from each rollout's Generator
+  (:func:`synbench.variability.rollout_generator`), in the open loop through
+  :func:`synbench.variability.applied_action`, in the closed loop step by step.
 
-:func:`control_table` gives, per metric × R² variant × protocol, the areas of every control and whether
-the metric passes (strictly falling in k, negative controls not scored as coordination). docs/controls.md
-shows the table and a figure; tests/test_controls.py holds the verdicts.
+:mod:`synbench.validity` measures every synergy metric on these controls at a run's own shape and
+protocol and decides pass or fail; docs/controls.md shows the table at the arms' shape.
 """
 
 from __future__ import annotations
 
-import itertools
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec
 from synbench.rollout import RolloutBatch
-from synbench.synergy_analysis import analyse_synergy
 from synbench.variability import NO_VARIABILITY, NOISE_KINDS, Variability, applied_action, rollout_generator
 
-JOINTS = 7
-"""Joints of the synthetic policies (Arm3D's largest DOF)."""
+SATURATING_SHARE = 0.25
+"""Share of the ``saturating`` family's samples at the actuator limits (or the run's own, if larger)."""
 
-LATENTS = (1, 2, 3, JOINTS)
-"""The numbers of synergies of the positive controls; k = J is full-dimensional."""
+CONTROL_SEEDS = (0, 1, 2)
+"""Each control is drawn with these seeds (mixing, phases, amplitudes) and its values averaged: with 10
+trials one draw of the amplitudes can swap two neighbouring k by chance."""
 
-ROLLOUTS, STEPS, WINDOW = 10, 700, (300, 400)
-"""R rollouts of T steps, and the fixed window (start, length) the arms use."""
+LEAD = 100
+"""Steps simulated before the synergy window (the closed loop's transient settles in them)."""
 
-PERIODS = (125.0, 87.0, 61.0, 173.0, 49.0, 109.0, 67.0)
-"""The latent oscillators' periods in steps (the first is the arms' 0.4 Hz at dt 0.02 s: 125 steps)."""
 
-RMS = 0.15
-"""RMS of every policy's commanded actions (SAC's Arm3D actions have a temporal std of 0.16–0.19)."""
+@dataclass(frozen=True)
+class ControlShape:
+    """The shape of a run's synergy analysis, which the controls are built at.
+
+    Attributes:
+        joints: J, the agent's actuators.
+        rollouts: R, evaluation rollouts per checkpoint.
+        window: L, the synergy window's length in steps (a distance window: the run's median).
+        movement: the policies' movement, the mean over joints and rollouts of the temporal standard
+            deviation of the commanded action in the window (ctrl units; the same statistic as the
+            near-static flag's, docs/metrics.md §3).
+        saturation: the share of the policies' windowed commands at the actuator limits, in [0, 1].
+        dt: seconds per env step (only recorded; periods are in steps).
+    """
+
+    joints: int = 7
+    rollouts: int = 10
+    window: int = 400
+    movement: float = 0.15
+    saturation: float = 0.0
+    dt: float = 0.02
+
+    @property
+    def steps(self) -> int:
+        """T of the control rollouts: :data:`LEAD` steps, then the window."""
+        return LEAD + self.window
+
+    def latents(self) -> tuple[int, ...]:
+        """The k of the open-loop positive controls: 1, 2, 3 and J (those ≤ J, distinct)."""
+        return tuple(sorted({k for k in (1, 2, 3, self.joints) if k <= self.joints}))
+
+    def driven(self) -> int:
+        """Joints the closed-loop controller drives (the first ⌈J/2⌉; the rest it holds)."""
+        return math.ceil(self.joints / 2)
+
+    def closed_loop_latents(self) -> tuple[int, ...]:
+        """The k of the closed-loop controls: 1..3 within the driven joints; none for J < 4."""
+        if self.joints < 4:
+            return ()
+        return tuple(k for k in (1, 2, 3) if k <= self.driven())
+
+    def words(self) -> str:
+        """The shape in words, for reports."""
+        return (
+            f"{self.joints} joints, {self.rollouts} rollouts, window {self.window} steps, movement std "
+            f"{self.movement:.2g}, {self.saturation:.0%} of commands at the limits"
+        )
+
+
+ARM_SHAPE = ControlShape()
+"""The shape docs/controls.md shows: the 7-DOF arm's, 10 rollouts, its fixed window of 400 steps."""
 
 
 @dataclass(frozen=True)
@@ -64,63 +120,120 @@ class ControlProtocol:
     align: str
 
 
+def protocol_name(variability: Variability, align: str) -> str:
+    """The grid's short name of a protocol, e.g. ``motor-0.02`` or ``none-noalign``."""
+    base = {"motor_noise": "motor", "signal_noise": "signal"}.get(variability.kind, variability.kind)
+    if variability.std is not None:
+        base = f"{base}-{variability.std:g}"
+    elif variability.scale is not None:
+        base = f"{base}-{variability.scale:g}"
+    return base if align == "peak" else f"{base}-noalign"
+
+
 PROTOCOLS: tuple[ControlProtocol, ...] = tuple(
-    ControlProtocol(f"{name}{'' if align == 'peak' else '-noalign'}", variability, align)
+    ControlProtocol(protocol_name(variability, align), variability, align)
     for align in ("peak", "none")
-    for name, variability in (
-        ("none", NO_VARIABILITY),
-        ("motor-0.01", Variability("motor_noise", std=0.01)),
-        ("motor-0.02", Variability("motor_noise", std=0.02)),
-        ("motor-0.05", Variability("motor_noise", std=0.05)),
-        ("signal-0.1", Variability("signal_noise", std=0.1)),
+    for variability in (
+        NO_VARIABILITY,
+        Variability("motor_noise", std=0.01),
+        Variability("motor_noise", std=0.02),
+        Variability("motor_noise", std=0.05),
+        Variability("signal_noise", std=0.1),
     )
 )
 """The protocols of :mod:`synbench.robustness`'s grid, each with and without the peak alignment."""
 
-METRICS = ("sa:reference", "sa:vaf", "sa:ral", "spatial_sa")
-"""The synergy areas under test: the spatiotemporal SA in each R² variant, and the spatial SA."""
+
+# --------------------------------------------------------------------------------------------------
+# the policies
+# --------------------------------------------------------------------------------------------------
+def period(p: int) -> float:
+    """The period in steps of latent oscillator p (0-based).
+
+    The first seven as the arms' controls had them (125 steps: the arms' 0.4 Hz at dt 0.02 s), then a
+    golden-ratio sequence in [45, 185).
+    """
+    first = (125.0, 87.0, 61.0, 173.0, 49.0, 109.0, 67.0)
+    if p < len(first):
+        return first[p]
+    return 45.0 + 140.0 * ((p * 0.6180339887498949) % 1.0)
 
 
-def mixing_matrix(k: int, joints: int = JOINTS, seed: int = 0) -> np.ndarray:
-    """A fixed J × k mixing matrix with unit-norm columns (k = J: a random rotation-like full-rank M)."""
+def strengths(k: int) -> np.ndarray:
+    """s_p = 1/p, p = 1..k: the latents' amplitudes (their variances fall as 1/p²), (k,)."""
+    return 1.0 / np.arange(1, k + 1)
+
+
+def mixing_matrix(k: int, joints: int, seed: int = 0) -> np.ndarray:
+    """A fixed J × k mixing matrix with unit-norm columns (Gaussian, then normalised)."""
     m = np.random.default_rng([seed, k]).normal(size=(joints, k))
     return m / np.linalg.norm(m, axis=0)
 
 
-def latent_actions(
-    k: int, joints: int = JOINTS, rollouts: int = ROLLOUTS, steps: int = STEPS, seed: int = 0
+def latent_mixture(
+    k: int, shape: ControlShape, seed: int = 0, rollouts: int | None = None, equal: bool = False
 ) -> np.ndarray:
-    """The commanded actions of a policy with k synergies, (R, T, J), in [−1, 1] (see the module docstring).
+    """The unscaled commands of a policy with k synergies, Σ_p M_jp c_rp w_p(t), (R, T, J).
+
+    ``equal``: every synergy of strength 1 instead of :func:`strengths` (the synergy-set controls of
+    :mod:`synbench.synergy_controls`, which ask which synergies, not how many).
+    """
+    if not 1 <= k <= shape.joints:
+        raise ValueError(f"k must be in [1, {shape.joints}], got {k}")
+    rng = np.random.default_rng([seed, k, 1])
+    t = np.arange(shape.steps)
+    phases = rng.uniform(0, 2 * np.pi, size=k)
+    latent = np.sin(2 * np.pi * t[:, None] / np.array([period(p) for p in range(k)]) + phases)  # (T, k)
+    count = shape.rollouts if rollouts is None else rollouts
+    weights = np.ones(k) if equal else strengths(k)
+    amplitudes = rng.uniform(0.5, 1.5, size=(count, k)) * weights  # (R, k): trial-to-trial weights
+    return np.einsum("rk,tk,jk->rtj", amplitudes, latent, mixing_matrix(k, shape.joints, seed))
+
+
+def movement_of(actions: np.ndarray) -> float:
+    """Mean over rollouts and joints of the temporal std of ``actions`` (R, T, J) in the window."""
+    return float(actions[:, LEAD:].std(axis=1).mean())
+
+
+def saturation_gain(mixture: np.ndarray, share: float) -> float:
+    """The gain that puts ``share`` of the window's samples of ``mixture`` beyond the limits ±1."""
+    return float(1.0 / np.quantile(np.abs(mixture[:, LEAD:]), 1.0 - share))
+
+
+def latent_actions(
+    k: int, shape: ControlShape = ARM_SHAPE, seed: int = 0, family: str = "matched", equal: bool = False
+) -> np.ndarray:
+    """The commanded actions of an open-loop policy with k synergies, (R, T, J), in [−1, 1].
 
     Args:
         k: number of latent oscillators, 1 <= k <= J.
-        joints: J.
-        rollouts: R.
-        steps: T.
+        shape: the run's shape.
         seed: seed of M, the phases and the per-rollout amplitudes.
+        family: ``"matched"`` (the gain gives the run's movement std before the clip) or
+            ``"saturating"`` (the gain puts ``max(SATURATING_SHARE, shape.saturation)`` of the samples at
+            the limits).
+        equal: synergies of equal strength (see :func:`latent_mixture`).
     """
-    if not 1 <= k <= joints:
-        raise ValueError(f"k must be in [1, {joints}], got {k}")
-    rng = np.random.default_rng([seed, k, 1])
-    t = np.arange(steps)
-    phases = rng.uniform(0, 2 * np.pi, size=k)
-    latent = np.sin(2 * np.pi * t[:, None] / np.array(PERIODS[:k]) + phases)  # (T, k)
-    amplitudes = rng.uniform(0.5, 1.5, size=(rollouts, k))  # (R, k): the trial-to-trial mixing weights
-    actions = np.einsum("rk,tk,jk->rtj", amplitudes, latent, mixing_matrix(k, joints, seed))
-    return np.clip(actions * (RMS / np.sqrt(np.mean(actions**2))), -1.0, 1.0)
+    mixture = latent_mixture(k, shape, seed, equal=equal)
+    if family == "saturating":
+        gain = saturation_gain(mixture, max(SATURATING_SHARE, shape.saturation))
+    elif family == "matched":
+        gain = shape.movement / movement_of(mixture)
+    else:
+        raise ValueError(f"family must be 'matched' or 'saturating', got {family!r}")
+    return np.clip(mixture * gain, -1.0, 1.0)
 
 
-def still_actions(joints: int = JOINTS, rollouts: int = ROLLOUTS, steps: int = STEPS) -> np.ndarray:
+def still_actions(shape: ControlShape = ARM_SHAPE) -> np.ndarray:
     """A policy that holds still: a ≡ 0, (R, T, J)."""
-    return np.zeros((rollouts, steps, joints))
+    return np.zeros((shape.rollouts, shape.steps, shape.joints))
 
 
-def copied_actions(
-    joints: int = JOINTS, rollouts: int = ROLLOUTS, steps: int = STEPS, seed: int = 0
-) -> np.ndarray:
-    """R copies of one rollout of the full-dimensional (k = J) policy, (R, T, J): identical trials."""
-    one = latent_actions(joints, joints, 1, steps, seed)
-    return np.repeat(one, rollouts, axis=0)
+def copied_actions(shape: ControlShape = ARM_SHAPE, seed: int = 0) -> np.ndarray:
+    """R copies of one rollout of the full-dimensional (k = J) matched policy, (R, T, J)."""
+    one = latent_mixture(shape.joints, shape, seed, rollouts=1)
+    gain = shape.movement / movement_of(latent_mixture(shape.joints, shape, seed))
+    return np.repeat(np.clip(one * gain, -1.0, 1.0), shape.rollouts, axis=0)
 
 
 def apply_protocol(actions: np.ndarray, variability: Variability, seed: int = 0) -> RolloutBatch:
@@ -142,120 +255,189 @@ def apply_protocol(actions: np.ndarray, variability: Variability, seed: int = 0)
         )
     elif variability.active:
         raise ValueError(f"the controls model motor and signal noise, not {variability.kind!r}")
-    ctrl = actions if applied is None else applied
+    return _batch(actions, actions if applied is None else applied, applied is not None)
+
+
+def _batch(commanded: np.ndarray, applied: np.ndarray, noisy: bool) -> RolloutBatch:
+    rollouts, steps, _ = commanded.shape
     return RolloutBatch(
         dt=0.02,
-        action=actions,
-        ctrl=ctrl,
+        action=commanded,
+        ctrl=applied,
         actuator_force=None,
         actuator_velocity=None,
         work=None,
         qpos=None,
         forward_velocity=None,
         reward=np.zeros((rollouts, steps)),
-        applied_action=applied,
+        applied_action=applied if noisy else None,
     )
 
 
-def control_info(joints: int) -> AgentInfo:
-    """The synthetic agent of the controls: J joints, dt 0.02 s, the arms' fixed window."""
+# --------------------------------------------------------------------------------------------------
+# the closed loop
+# --------------------------------------------------------------------------------------------------
+CLOSED_LOOP_PEAK = 0.9
+"""The largest command of a closed-loop control without noise (below the limits ±1)."""
+
+PD_FREQUENCY_HZ, PD_DAMPING, PD_SUBSTEPS = 2.0, 0.7, 5
+"""The closed loop's PD controller: natural frequency 2 Hz (above the latents' 0.2–1 Hz at dt 0.02 s),
+damping ratio 0.7, on a unit mass per joint, integrated in 5 substeps per control step."""
+
+
+def _simulate(reference: np.ndarray, variability: Variability, seed: int, dt: float = 0.02):
+    """PD tracking of ``reference`` (R, T, J) by unit masses; the commanded and the applied actions.
+
+    The command is u = Kp (ref − q) − Kd q̇, clipped to [−1, 1]; the applied action is the command under
+    ``variability`` (rollout r's normals drawn from its Generator, J per step, in step order, as the
+    collector draws them), clipped again; each joint's mass is accelerated by the applied action.
+    """
+    rollouts, steps, joints = reference.shape
+    omega = 2 * np.pi * PD_FREQUENCY_HZ
+    kp, kd = omega**2, 2 * PD_DAMPING * omega
+    noisy = variability.kind in NOISE_KINDS
+    normals = (
+        np.stack([rollout_generator(seed + r).standard_normal((steps, joints)) for r in range(rollouts)])
+        if noisy
+        else None
+    )
+    q, qd = np.zeros((rollouts, joints)), np.zeros((rollouts, joints))
+    commanded, applied = np.empty_like(reference), np.empty_like(reference)
+    for t in range(steps):
+        u = np.clip(kp * (reference[:, t] - q) - kd * qd, -1.0, 1.0)
+        if noisy:
+            scale = variability.std * (np.abs(u) if variability.kind == "signal_noise" else 1.0)
+            a = np.clip(u + scale * normals[:, t], -1.0, 1.0)
+        else:
+            a = u
+        commanded[:, t], applied[:, t] = u, a
+        for _ in range(PD_SUBSTEPS):
+            qd = qd + a * (dt / PD_SUBSTEPS)
+            q = q + qd * (dt / PD_SUBSTEPS)
+    return commanded, applied
+
+
+def _reference(k: int, shape: ControlShape, seed: int) -> np.ndarray:
+    """The closed loop's joint references: k latents mixed into the driven joints, 0 for the held ones."""
+    driven = shape.driven()
+    mixture = latent_mixture(k, replace(shape, joints=driven), seed)
+    reference = np.zeros((shape.rollouts, shape.steps, shape.joints))
+    reference[:, :, :driven] = mixture
+    return reference
+
+
+def _pilot(k: int, shape: ControlShape, seed: int) -> tuple[np.ndarray, float, float]:
+    """K's references and, per unit of them, the noise-free commands' movement and peak (linear loop)."""
+    reference = _reference(k, shape, seed)
+    pilot, _ = _simulate(reference * 1e-3, NO_VARIABILITY, seed)  # far below the clip: linear
+    return reference, movement_of(pilot) / 1e-3, float(np.abs(pilot).max()) / 1e-3
+
+
+def closed_loop_movement(shape: ControlShape, seed: int = 0) -> float:
+    """The movement of every closed-loop control of one seed.
+
+    The run's, or less where some k's peak would pass :data:`CLOSED_LOOP_PEAK`; the same for every k, so
+    that a noise is the same share of each.
+    """
+    pilots = [_pilot(k, shape, seed) for k in shape.closed_loop_latents()]
+    limits = [CLOSED_LOOP_PEAK * movement / peak for _, movement, peak in pilots]
+    return min([shape.movement, *limits])
+
+
+def closed_loop_batch(
+    k: int | None,
+    shape: ControlShape,
+    variability: Variability,
+    seed: int = 0,
+    movement: float | None = None,
+) -> RolloutBatch:
+    """The rollouts of the PD controller tracking k mixed latents on the driven joints (``None``: hold all).
+
+    The references are scaled so that, without noise, the commands' movement is ``movement`` (default
+    :func:`closed_loop_movement`: the run's, or less where a peak would pass :data:`CLOSED_LOOP_PEAK`, so
+    the loop stays linear — a clipped command integrates into a tracking error, and its structure would
+    be the clip's, which the ``saturating`` family tests); the driven joints' commands have rank k in joint
+    space
+    (one linear controller per joint, the same for all), the held joints' are 0, and under noise every
+    joint's command also corrects its own noise, independently of the others.
+    """
+    if k is None:
+        reference = np.zeros((shape.rollouts, shape.steps, shape.joints))
+    else:
+        reference, unit, _ = _pilot(k, shape, seed)
+        target = closed_loop_movement(shape, seed) if movement is None else movement
+        reference = reference * (target / unit)
+    commanded, applied = _simulate(reference, variability, seed)
+    return _batch(commanded, applied, variability.kind in NOISE_KINDS)
+
+
+# --------------------------------------------------------------------------------------------------
+# evaluation settings of the controls
+# --------------------------------------------------------------------------------------------------
+def control_info(joints: int, window: int = ARM_SHAPE.window) -> AgentInfo:
+    """The synthetic agent of the controls: J joints, dt 0.02 s, a fixed window [LEAD, LEAD + L)."""
     names = tuple(f"j{i}" for i in range(joints))
-    window = WindowSpec("fixed", WINDOW[0], length=WINDOW[1])
-    return AgentInfo("synthetic", {}, names, names, 0.02, "tracking_rms", window)
+    window_spec = WindowSpec("fixed", LEAD, length=window)
+    return AgentInfo("synthetic", {}, names, names, 0.02, "tracking_rms", window_spec)
 
 
-def control_settings(metric: str, protocol: ControlProtocol, joints: int) -> EvaluationSettings:
-    """The evaluation settings of ``metric`` (its R² variant) under ``protocol``."""
-    variant = metric.split(":", 1)[1] if metric.startswith("sa:") else "reference"
-    return EvaluationSettings(
-        rollouts=ROLLOUTS,
-        steps=STEPS,
-        components=ROLLOUTS - 1,
-        variant=variant,
-        rule="simpson",
+def control_settings(
+    base: EvaluationSettings | None, protocol: ControlProtocol, shape: ControlShape
+) -> EvaluationSettings:
+    """A run's evaluation settings (``base``; ``None``: the defaults) at the controls' shape and protocol.
+
+    The R² variant, integration rule, components, thresholds and VAF level stay the run's; the window is
+    the controls' fixed one, the signal the applied control, and nothing is excluded.
+    """
+    window = control_info(shape.joints, shape.window).window
+    if base is None:
+        return EvaluationSettings(
+            rollouts=shape.rollouts,
+            steps=shape.steps,
+            components=shape.rollouts - 1,
+            variant="reference",
+            rule="simpson",
+            signal="ctrl",
+            align=protocol.align,  # type: ignore[arg-type]
+            window=window,
+            static_distance=1.0,
+            static_signal_std=0.01,
+            exclude_flagged=False,
+            variability=protocol.variability,
+        )
+    return replace(
+        base,
+        rollouts=shape.rollouts,
+        steps=shape.steps,
+        components=min(base.components, shape.rollouts),
         signal="ctrl",
-        align=protocol.align,
-        window=control_info(joints).window,
-        static_distance=1.0,
-        static_signal_std=0.01,
+        align=protocol.align,  # type: ignore[arg-type]
+        window=window,
         exclude_flagged=False,
         variability=protocol.variability,
+        batched_rollouts=False,
     )
-
-
-@dataclass(frozen=True)
-class ControlScore:
-    """One control's area under one metric and protocol, and whether the analysis flagged it."""
-
-    area: float | None
-    flag_reason: str | None
-
-    @property
-    def flagged(self) -> bool:
-        """Flagged near-static or degenerate (its synergy is then not read as coordination)."""
-        return self.flag_reason is not None
-
-
-def score(actions: np.ndarray, metric: str, protocol: ControlProtocol, seed: int = 0) -> ControlScore:
-    """The synergy area ``metric`` (:data:`METRICS`) of ``actions`` (R, T, J) evaluated under ``protocol``."""
-    joints = actions.shape[2]
-    batch = apply_protocol(actions, protocol.variability, seed)
-    analysis = analyse_synergy(batch, control_info(joints), control_settings(metric, protocol, joints))
-    name = "spatial_sa" if metric == "spatial_sa" else "sa"
-    return ControlScore(analysis.metrics[name], analysis.flag_reason)
-
-
-def control_row(metric: str, protocol: ControlProtocol, seed: int = 0) -> dict:
-    """The controls under one metric and protocol, and the verdict.
-
-    Returns:
-        ``{"metric", "protocol", "areas": {k: area}, "ranked", "still", "copies", "negatives_ok", "passes"}``:
-        ``ranked`` when the area falls strictly from k = 1 to k = J; a negative control (``still``,
-        ``copies``: ``{"area", "flag"}``) is ok when it is flagged or its area does not exceed the k = J
-        control's; ``passes`` = ranked and both negative controls ok.
-    """
-    areas = {k: score(latent_actions(k, seed=seed), metric, protocol, seed).area for k in LATENTS}
-    values = [areas[k] for k in LATENTS]
-    ranked = all(v is not None for v in values) and all(a > b for a, b in itertools.pairwise(values))
-    floor = areas[JOINTS]
-    negatives = {}
-    for name, actions in (("still", still_actions()), ("copies", copied_actions(seed=seed))):
-        s = score(actions, metric, protocol, seed)
-        applies = not (name == "copies" and metric == "spatial_sa")
-        ok = not applies or s.flagged or s.area is None or (floor is not None and s.area <= floor)
-        negatives[name] = {"area": s.area, "flag": s.flag_reason, "ok": bool(ok), "applies": applies}
-    negatives_ok = all(n["ok"] for n in negatives.values())
-    return {
-        "metric": metric,
-        "protocol": protocol.name,
-        "areas": areas,
-        "ranked": bool(ranked),
-        **negatives,
-        "negatives_ok": negatives_ok,
-        "passes": bool(ranked and negatives_ok),
-    }
-
-
-def control_table(seed: int = 0, protocols: tuple[ControlProtocol, ...] = PROTOCOLS) -> list[dict]:
-    """:func:`control_row` for every metric of :data:`METRICS` under every protocol."""
-    return [control_row(metric, protocol, seed) for metric in METRICS for protocol in protocols]
 
 
 __all__ = [
-    "JOINTS",
-    "LATENTS",
-    "METRICS",
+    "ARM_SHAPE",
+    "CONTROL_SEEDS",
+    "LEAD",
     "PROTOCOLS",
+    "SATURATING_SHARE",
     "ControlProtocol",
-    "ControlScore",
+    "ControlShape",
     "apply_protocol",
+    "closed_loop_batch",
     "control_info",
-    "control_row",
     "control_settings",
-    "control_table",
     "copied_actions",
     "latent_actions",
+    "latent_mixture",
     "mixing_matrix",
-    "score",
+    "movement_of",
+    "period",
+    "protocol_name",
     "still_actions",
+    "strengths",
 ]

@@ -19,6 +19,7 @@ import numpy as np
 
 from synbench.metric_table import RunMetricDefinition, run_definitions_from_dicts
 from synbench.metrics import exact, stats
+from synbench.report_validity import column_validity, store_validity
 from synbench.store import Store
 from synbench.studies import build_studies
 from synbench.synergy_analysis import is_degenerate
@@ -133,12 +134,18 @@ def degenerate_values(
     return found
 
 
-def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
+def build_report(
+    store: Store, test: str = "welch", validity: bool = True, metrics: Any = None
+) -> dict[str, Any]:
     """The JSON report of the store's latest run.
 
     Args:
         store: an open results store.
         test: the two-sample test between algorithms (``"welch"``, ``"student"``, ``"mannwhitney"``).
+        validity: judge every synergy metric on the controls at each configuration's protocol and shape
+            (:mod:`synbench.report_validity`; kept in the store's ``validity.json``) and put the verdicts
+            in ``validity`` and ``tables[].validity``; ``False``: both empty.
+        metrics: the metric objects to judge (default: the registered ones).
     """
     run = store.latest_run()
     measure = (run["suite"].get("evaluation") or {}).get("energy_measure") or "energy"
@@ -161,10 +168,12 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
                 "degenerate": degenerate_values(definitions, checkpoints, exclude, values),
             }
         )
+    judged = store_validity(cell_entries, run["metric_table"], store.root, metrics) if validity else []
     tables = []
     for label in dict.fromkeys(c["agent_label"] for c in cell_entries):
         members = [c for c in cell_entries if c["agent_label"] == label]
         tables.append(_table(label, members, definitions, test))
+        tables[-1]["validity"] = column_validity(judged, label, definitions)
     studies = build_studies(cell_entries, [d.as_dict() for d in definitions])
     multiplicity = adjust_study_families(tables, studies)
     return {
@@ -182,6 +191,7 @@ def build_report(store: Store, test: str = "welch") -> dict[str, Any]:
         "studies": studies,
         "multiplicity": multiplicity,
         "synergies": synergy_sections(cell_entries, store.root),
+        "validity": judged,
         "cells": cell_entries,
     }
 

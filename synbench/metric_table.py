@@ -221,6 +221,30 @@ class RunLevel:
 
 
 @dataclass(frozen=True)
+class SynergyMeasure:
+    """What a synergy metric measures, so that synbench can check it on controls of known synergy.
+
+    A metric that declares one (its optional ``synergy`` attribute) is measured on synthetic policies with
+    k = 1, 2, 3 … J synergies and on still and copied ones, at each run's own shape and protocol
+    (:mod:`synbench.validity`, docs/controls.md), and every report marks its values valid or not there.
+
+    Attributes:
+        kind: ``"area"`` (higher = fewer components reconstruct the signal = more synergy: it must fall as
+            k grows) or ``"count"`` (the number of synergies: it must rise with k).
+        across_trials: it reads the variation between rollouts (the spatiotemporal areas), so R copies of
+            one rollout must not score as coordination; ``False`` for a measure of the movement within
+            the rollouts (spatial PCA), which replicating a rollout leaves unchanged.
+    """
+
+    kind: Literal["area", "count"]
+    across_trials: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the store's metric table)."""
+        return {"kind": self.kind, "across_trials": self.across_trials}
+
+
+@dataclass(frozen=True)
 class RunMetricDefinition:
     """One row of a run's metric table, fully resolved (what the store records, as a plain dict).
 
@@ -284,11 +308,13 @@ class CheckpointMetricDefinition:
     direction: Direction
     description: str
     direction_by_task: Mapping[str, Direction] = field(default_factory=dict)
+    synergy: SynergyMeasure | None = None
     unit_by_task: Mapping[str, str] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         data = {**asdict(self), "direction_by_task": dict(self.direction_by_task)}
+        data["synergy"] = None if self.synergy is None else self.synergy.as_dict()
         data["unit_by_task"] = dict(self.unit_by_task)
         return data
 
@@ -370,15 +396,12 @@ def build_metric_table(metrics: Iterable[Any], plugin_of: Callable[[str], str] |
         label = getattr(metric, "label", None) or metric.name
         label_by_task = dict(getattr(metric, "label_by_task", {}) or {})
         unit_by_task = {str(k): str(v) for k, v in dict(getattr(metric, "unit_by_task", {}) or {}).items()}
+        synergy = getattr(metric, "synergy", None)
+        if synergy is not None and not isinstance(synergy, SynergyMeasure):
+            raise PluginError(f"{owner}: synergy must be a synbench.SynergyMeasure or None, got {synergy!r}")
         checkpoint.append(
             CheckpointMetricDefinition(
-                metric.name,
-                label,
-                metric.unit,
-                direction,
-                metric.description,
-                by_task,
-                unit_by_task=unit_by_task,
+                metric.name, label, metric.unit, direction, metric.description, by_task, synergy, unit_by_task
             )
         )
         for level in declared_run_levels(metric):

@@ -25,9 +25,11 @@ Pure functions on report dicts; no plugin is imported.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 SIGNIFICANCE = 0.05
@@ -39,7 +41,8 @@ VERDICTS: dict[str, str] = {
     "robust in direction": "the same sign under every protocol, but not significant under every one",
     "direction depends on the protocol": "the sign differs between protocols: the verdict reads the "
     "evaluation, not the policy",
-    "inconclusive": "not testable under some protocol (no value, a constant metric, fewer than 2 seeds)",
+    "inconclusive": "not testable under some protocol (no value, a constant metric, fewer than 2 seeds), or "
+    "a null there (ρ or the difference exactly 0: no direction) while the other protocols agree",
 }
 """The robustness verdicts, in the words the reports and the claims table use."""
 
@@ -116,12 +119,15 @@ def claims_of(report: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """Every claim-bearing test of one JSON report, by a key stable across protocols.
 
     Returns:
-        key → ``{"kind", "label", "sign", "statistic", "p", "p_adjusted"}``; a trend's key is
+        key → ``{"kind", "label", "sign", "statistic", "p", "p_adjusted", "validity"}`` (``validity``:
+        ``"pass"``/``"fail"``/``"not assessed"`` of the claim's synergy metric under this protocol,
+        ``None`` for another metric); a trend's key is
         ``trend | <study title> | <algorithm> | <metric>``, a comparison's ``comparison | <table> | <metric>
         | <a> vs <b>``. ``sign`` is that of ρ, or of mean(a) − mean(b); ``None`` where untestable.
     """
     found: dict[str, dict[str, Any]] = {}
     for study in report.get("studies", []):
+        labels = {r.get("agent") for r in study.get("rows", [])}
         for trend in study.get("trends", []):
             key = f"trend | {study['title']} | {trend['algorithm']} | {trend['metric']}"
             found[key] = {
@@ -131,6 +137,7 @@ def claims_of(report: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                 "statistic": trend.get("rho"),
                 "p": trend.get("p"),
                 "p_adjusted": trend.get("p_study", trend.get("p")),
+                "validity": _validity(report, trend["metric"], labels),
             }
     for table in report.get("tables", []):
         rows = {r["algorithm"]: r for r in table["rows"]}
@@ -149,16 +156,35 @@ def claims_of(report: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
                 "statistic": difference,
                 "p": comparison.get("p_value"),
                 "p_adjusted": comparison.get("p_study", comparison.get("p_holm")),
+                "validity": _validity(report, metric, {table["agent"]}),
             }
     return found
+
+
+def _validity(report: Mapping[str, Any], metric: str, labels: set) -> str | None:
+    """The claim's metric's validity under this protocol (its tables' verdicts).
+
+    ``None`` for a metric that is no synergy measure, or a report without verdicts.
+    """
+    statuses = [
+        t["validity"][metric]["status"]
+        for t in report.get("tables", [])
+        if t["agent"] in labels and metric in (t.get("validity") or {})
+    ]
+    if not statuses:
+        return None
+    return "fail" if "fail" in statuses else "pass" if all(s == "pass" for s in statuses) else "not assessed"
 
 
 def verdict(signs: Sequence[int | None], adjusted: Sequence[float | None]) -> str:
     """The robustness verdict (a key of :data:`VERDICTS`) of one claim's signs and adjusted p-values."""
     if any(s is None for s in signs) or not signs:
         return "inconclusive"
-    if len(set(signs)) > 1 or 0 in signs:
+    directions = {s for s in signs if s != 0}
+    if len(directions) > 1:
         return "direction depends on the protocol"
+    if 0 in signs:  # a null is no direction: the claim is not shown there, whatever the others say
+        return "inconclusive"
     if all(p is not None and p < SIGNIFICANCE for p in adjusted):
         return "robust"
     return "robust in direction"
@@ -172,8 +198,10 @@ def robustness_table(reports: Mapping[str, Mapping[str, Any]]) -> list[dict[str,
 
     Returns:
         One row per claim found under any protocol, in the order first seen: ``{"key", "kind", "label",
-        "protocols": {name: {"sign", "statistic", "p", "p_adjusted"} or None}, "p_union", "verdict"}``.
-        ``p_union`` is the largest adjusted p over the protocols (``None`` unless every one has one).
+        "protocols": {name: {"sign", "statistic", "p", "p_adjusted", "validity"} or None}, "p_union",
+        "nulls", "verdict"}``.
+        ``p_union`` is the largest adjusted p over the protocols (``None`` unless every one has one);
+        ``nulls`` names the protocols where the sign is 0 (ρ or the difference exactly 0: no direction).
     """
     by_protocol = {name: claims_of(report) for name, report in reports.items()}
     keys = list(dict.fromkeys(k for claims in by_protocol.values() for k in claims))
@@ -190,11 +218,79 @@ def robustness_table(reports: Mapping[str, Mapping[str, Any]]) -> list[dict[str,
                 "kind": first["kind"],
                 "label": first["label"],
                 "protocols": {
-                    name: None if c is None else {k: c[k] for k in ("sign", "statistic", "p", "p_adjusted")}
+                    name: None
+                    if c is None
+                    else {k: c.get(k) for k in ("sign", "statistic", "p", "p_adjusted", "validity")}
                     for name, c in cells.items()
                 },
                 "p_union": union,
+                "nulls": [name for name, c in cells.items() if c is not None and c["sign"] == 0],
                 "verdict": verdict(signs, adjusted),
             }
         )
     return rows
+
+
+ROBUSTNESS_FILE = "robustness.json"
+"""The file ``synbench robustness`` writes into its ``--out`` directory."""
+
+
+def read_robustness(path: Path) -> dict[str, Any]:
+    """A ``robustness.json`` as a report carries it.
+
+    ``{"file", "source", "protocols", "protocol_count", "claims": {key: {"verdict", "p_union", "nulls",
+    "label"}}}``.
+
+    Raises:
+        SynbenchError: a file that cannot be read or is not a robustness result (one line, what to do).
+    """
+    from synbench.errors import SynbenchError
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SynbenchError(f"--robustness {path}: cannot read it ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise SynbenchError(f"--robustness {path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict) or data.get("schema") != "synbench.robustness":
+        raise SynbenchError(
+            f"--robustness {path}: not a robustness result (its schema is not 'synbench.robustness'); give "
+            "the robustness.json that `synbench robustness STORE --out DIR` wrote into DIR"
+        )
+    names = [p.get("name") for p in data.get("protocols", []) if isinstance(p, dict)]
+    return {
+        "file": str(path),
+        "source": data.get("source"),
+        "protocols": names,
+        "protocol_count": len(names),
+        "claims": {
+            row["key"]: {k: row.get(k) for k in ("verdict", "p_union", "nulls", "label")}
+            for row in data.get("claims", [])
+            if isinstance(row, dict) and "key" in row
+        },
+    }
+
+
+def robustness_beside(store: Path) -> Path | None:
+    """The robustness result found beside a store: ``STORE/robustness.json`` or ``STORE-robustness/…``.
+
+    Only one whose ``source`` is this store counts (the same directory, however it was spelled).
+    """
+    store = Path(store)
+    for candidate in (store / ROBUSTNESS_FILE, store.parent / f"{store.name}-robustness" / ROBUSTNESS_FILE):
+        try:
+            source = json.loads(candidate.read_text(encoding="utf-8")).get("source")
+        except (OSError, ValueError, AttributeError):
+            continue
+        if source is not None and _same_directory(Path(source), store, candidate.parent):
+            return candidate
+    return None
+
+
+def _same_directory(source: Path, store: Path, written_in: Path) -> bool:
+    """Whether ``source`` (as ``synbench robustness`` recorded it) names ``store``."""
+    options = [source] if source.is_absolute() else [Path.cwd() / source, written_in.parent / source]
+    try:
+        return any(option.resolve() == store.resolve() for option in options)
+    except OSError:
+        return False

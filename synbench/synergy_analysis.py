@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synbench.api import AgentInfo, Direction, EvaluationSettings, WindowSpec
-from synbench.metric_table import RunLevel
+from synbench.metric_table import RunLevel, SynergyMeasure
 from synbench.metrics import synergy
 from synbench.rollout import RolloutBatch
 
@@ -31,7 +31,9 @@ class CheckpointAnalysis:
         window: (start, length) of the synergy window, in env steps; ``None`` where the rollouts end
             before the window does (then the checkpoint is flagged and its synergy is not applicable).
         metrics: ``sa``, ``spatial_sa`` (``None`` where undefined), ``window_length`` (steps),
-            ``rollout_spread`` (``None`` for a flat signal) and ``flagged`` (1.0 or 0.0).
+            ``rollout_spread`` (``None`` for a flat signal), ``movement`` (the flag rule's mean temporal
+            std of the commanded signal in the window, signal units), ``saturation`` (the share of those
+            commands at the limits, |a| >= :data:`SATURATED`) and ``flagged`` (1.0 or 0.0).
         curves: ``spatiotemporal_r2`` (K,), ``spatial_r2`` (J,), ``spatial_loadings`` (J,).
         flag_reason: why the checkpoint is flagged near-static, or ``None``.
     """
@@ -57,7 +59,8 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     signal = batch.signal(settings.signal)
     short = window_not_reached(batch.n_steps, window)
     if short is not None:  # the rollouts ended early (terminated or truncated): no window to analyse
-        metrics = dict.fromkeys(("sa", "spatial_sa", "rollout_spread", "window_length"))
+        names = ("sa", "spatial_sa", "rollout_spread", "window_length", "movement", "saturation")
+        metrics = dict.fromkeys(names)
         return CheckpointAnalysis(None, {**metrics, "flagged": 1.0}, {}, short)
     if window.kind == "distance":
         if batch.forward_velocity is None:  # refused when the suite is expanded; kept for direct callers
@@ -81,6 +84,9 @@ def analyse_synergy(batch: RolloutBatch, info: AgentInfo, settings: EvaluationSe
     still = (
         spread if flat_signal is signal else float(flat_signal[:, start : start + length].std(axis=1).mean())
     )
+    analysis.metrics["movement"] = still
+    at_limits = np.abs(flat_signal[:, start : start + length]) >= SATURATED
+    analysis.metrics["saturation"] = float(np.mean(at_limits))
     if still < settings.static_signal_std:
         reasons.append(f"signal std {still:.3g} < {settings.static_signal_std:g}{which}")
     if spread >= settings.static_signal_std:  # a flat signal is flagged already
@@ -128,6 +134,10 @@ def still_signal(batch: RolloutBatch, signal: np.ndarray) -> tuple[np.ndarray, s
     return batch.action, " (the commanded action, without the motor noise)"
 
 
+SATURATED = 0.999
+"""A command with |a| at or above this is at the actuator limits (±1: every agent synbench ships, and SB3's
+normalised action spaces)."""
+
 DEGENERATE = "degenerate"
 """How a degenerate checkpoint's flag reason begins (identical rollouts: SA is maximal by construction)."""
 
@@ -171,6 +181,7 @@ class _AnalysisMetric:
     description: str
     label: str
     run_level: tuple[RunLevel, ...]
+    synergy: SynergyMeasure | None = None
 
     def measure(self, context: CheckpointContext) -> float | None:
         """The analysis's value of this metric (``None`` where undefined)."""
@@ -197,6 +208,7 @@ SURFACE_AREA = _AnalysisMetric(
             respects_flags=True,
         ),
     ),
+    synergy=SynergyMeasure("area", across_trials=True),
 )
 SPATIAL_SURFACE_AREA = _AnalysisMetric(
     name="spatial_sa",
@@ -205,7 +217,8 @@ SPATIAL_SURFACE_AREA = _AnalysisMetric(
     description="spatial synergy surface area ∫₁ᴶ R² dk (VAF over joints)",
     label="spatial SA",
     run_level=(
-        RunLevel("spatial_sa", column="extra"),
+        RunLevel("spatial_sa", description="spatial SA at the final checkpoint: how few joint-space "
+                 "directions reconstruct the movement (the synergy measure that passes its controls)"),
         RunLevel(
             "spatial_sea",
             "range",
@@ -213,9 +226,9 @@ SPATIAL_SURFACE_AREA = _AnalysisMetric(
             direction="lower",
             description="max − min of the spatial SA over the run's checkpoints: SEA of the within-movement "
             "coordination, which identical rollouts do not inflate (docs/controls.md)",
-            column="extra",
         ),
     ),
+    synergy=SynergyMeasure("area"),
 )
 WINDOW_LENGTH = _AnalysisMetric(
     name="window_length",
@@ -223,6 +236,23 @@ WINDOW_LENGTH = _AnalysisMetric(
     unit="steps",
     description="length of the synergy window (distance windows depend on the policy's speed)",
     label="window",
+    run_level=(),
+)
+MOVEMENT = _AnalysisMetric(
+    name="movement",
+    direction="neither",
+    unit="",
+    description="mean over joints and rollouts of the temporal std of the commanded signal in the window "
+    "(the near-static flag's statistic; the scale the synergy controls are built at)",
+    label="movement",
+    run_level=(),
+)
+SATURATION = _AnalysisMetric(
+    name="saturation",
+    direction="neither",
+    unit="",
+    description="share of the commanded signal's samples in the window at the actuator limits (|a| >= 0.999)",
+    label="saturation",
     run_level=(),
 )
 ROLLOUT_SPREAD = _AnalysisMetric(
@@ -250,5 +280,13 @@ FLAGGED = _AnalysisMetric(
     ),
 )
 
-SYNERGY_METRICS = (SURFACE_AREA, SPATIAL_SURFACE_AREA, WINDOW_LENGTH, ROLLOUT_SPREAD, FLAGGED)
+SYNERGY_METRICS = (
+    SURFACE_AREA,
+    SPATIAL_SURFACE_AREA,
+    WINDOW_LENGTH,
+    ROLLOUT_SPREAD,
+    MOVEMENT,
+    SATURATION,
+    FLAGGED,
+)
 """Always computed: the synergy analysis is what synbench measures."""

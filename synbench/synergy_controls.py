@@ -4,8 +4,9 @@ Two families of synthetic policies of :mod:`synbench.controls`' kind (k latent o
 J = 7 joints, per-rollout amplitudes), evaluated under a protocol, decomposed by
 :func:`synbench.synergy_extraction.extract_synergies` exactly as a checkpoint is:
 
-- **signed** (:func:`synbench.controls.latent_actions`): sinusoidal latents through a signed mixing matrix
-  M; the PCA count must be k, and the PCA synergies must span M's columns (subspace similarity 1 against
+- **signed** (:func:`synbench.controls.latent_actions` with synergies of equal strength: the question
+  here is which synergies, not how many): sinusoidal latents through a signed mixing matrix M; the PCA
+  count must be k, and the PCA synergies must span M's columns (subspace similarity 1 against
   the truth, chance level against an unrelated M of another seed);
 - **non-negative** (:func:`nonnegative_actions`): half-wave-rectified latents through a sparse
   non-negative M (:func:`sparse_mixing`: each joint driven mainly by one latent), the model NMF assumes;
@@ -22,25 +23,27 @@ import numpy as np
 
 from synbench.checkpoint_context import CheckpointContext
 from synbench.controls import (
-    JOINTS,
-    LATENTS,
-    PERIODS,
+    ARM_SHAPE,
+    LEAD,
     PROTOCOLS,
-    RMS,
-    ROLLOUTS,
-    STEPS,
     ControlProtocol,
+    ControlShape,
     apply_protocol,
     control_info,
     control_settings,
     latent_actions,
     mixing_matrix,
+    movement_of,
+    period,
 )
 from synbench.metrics import synergies
 from synbench.synergy_extraction import SynergySet, extract_synergies
 
 UNRELATED_SEED = 99
 """Seed of the unrelated mixing matrices (another policy's synergies)."""
+
+JOINTS = ARM_SHAPE.joints
+"""J of the synergy-set controls (the 7-DOF arm's)."""
 
 VALIDATION_PROTOCOLS = tuple(p for p in PROTOCOLS if p.name in ("none", "motor-0.02", "signal-0.1"))
 """The protocols of the validation table: none and two kinds of trial noise."""
@@ -59,23 +62,22 @@ def sparse_mixing(k: int, joints: int = JOINTS, seed: int = 0) -> np.ndarray:
     return m / np.linalg.norm(m, axis=0)
 
 
-def nonnegative_actions(
-    k: int, joints: int = JOINTS, rollouts: int = ROLLOUTS, steps: int = STEPS, seed: int = 0
-) -> np.ndarray:
+def nonnegative_actions(k: int, shape: ControlShape = ARM_SHAPE, seed: int = 0) -> np.ndarray:
     """A policy of k non-negative synergies, (R, T, J) in [0, 1]: max(sin, 0) latents through a sparse M.
 
     As :func:`synbench.controls.latent_actions` otherwise (periods, per-rollout amplitudes U(0.5, 1.5),
-    RMS :data:`~synbench.controls.RMS`).
+    equal strengths, the shape's movement).
     """
+    joints = shape.joints
     if not 1 <= k <= joints:
         raise ValueError(f"k must be in [1, {joints}], got {k}")
     rng = np.random.default_rng([seed, k, 2])
-    t = np.arange(steps)
+    t = np.arange(shape.steps)
     phases = rng.uniform(0, 2 * np.pi, size=k)
-    latent = np.maximum(np.sin(2 * np.pi * t[:, None] / np.array(PERIODS[:k]) + phases), 0.0)
-    amplitudes = rng.uniform(0.5, 1.5, size=(rollouts, k))
+    latent = np.maximum(np.sin(2 * np.pi * t[:, None] / np.array([period(p) for p in range(k)]) + phases), 0)
+    amplitudes = rng.uniform(0.5, 1.5, size=(shape.rollouts, k))
     actions = np.einsum("rk,tk,jk->rtj", amplitudes, latent, sparse_mixing(k, joints, seed))
-    return np.clip(actions * (RMS / np.sqrt(np.mean(actions**2))), 0.0, 1.0)
+    return np.clip(actions * (shape.movement / movement_of(actions)), 0.0, 1.0)
 
 
 def as_channels(mixing: np.ndarray) -> np.ndarray:
@@ -89,8 +91,9 @@ def synergy_set(actions: np.ndarray, protocol: ControlProtocol, seed: int = 0) -
     """The synergy set synbench extracts from ``actions`` (R, T, J) evaluated under ``protocol``."""
     joints = actions.shape[2]
     batch = apply_protocol(actions, protocol.variability, seed)
-    settings = control_settings("spatial_sa", protocol, joints)
-    return extract_synergies(CheckpointContext(batch, control_info(joints), settings))
+    shape = ControlShape(joints=joints, rollouts=actions.shape[0], window=actions.shape[1] - LEAD)
+    settings = control_settings(None, protocol, shape)
+    return extract_synergies(CheckpointContext(batch, control_info(joints, shape.window), settings))
 
 
 def _nmf_similarity(a: np.ndarray, b: np.ndarray) -> float:
@@ -104,8 +107,9 @@ def validation_row(family: str, k: int, protocol: ControlProtocol, seed: int = 0
     ``"non-negative"`` (NMF: matched cosine similarity of the NMF synergies).
     """
     if family == "signed":
-        found = synergy_set(latent_actions(k, seed=seed), protocol, seed)
-        truth, unrelated = mixing_matrix(k, seed=seed).T, mixing_matrix(k, seed=UNRELATED_SEED).T
+        found = synergy_set(latent_actions(k, seed=seed, equal=True), protocol, seed)
+        truth = mixing_matrix(k, JOINTS, seed=seed).T
+        unrelated = mixing_matrix(k, JOINTS, seed=UNRELATED_SEED).T
         assert found is not None and found.pca_count is not None
         mine = found.pca[: found.pca_count]
         similarity, per_joint = synergies.subspace_similarity, 1
@@ -135,5 +139,5 @@ def validation_table(seed: int = 0) -> list[dict]:
         validation_row(family, k, protocol, seed)
         for family in ("signed", "non-negative")
         for protocol in VALIDATION_PROTOCOLS
-        for k in LATENTS
+        for k in ARM_SHAPE.latents()
     ]

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synbench.api import Direction
-from synbench.metric_table import RunLevel
+from synbench.metric_table import RunLevel, SynergyMeasure
 from synbench.metrics import synergies
 from synbench.synergy_analysis import is_degenerate
 
@@ -174,6 +174,10 @@ def extract_synergies(context: CheckpointContext) -> SynergySet | None:
         return None
 
 
+COUNT = SynergyMeasure("count")
+"""What the count metrics measure (synbench.validity checks that they rank k on the controls)."""
+
+
 @dataclass(frozen=True)
 class _SynergyCount:
     """The number of spatial synergies (PCA or NMF) reaching the VAF threshold at one checkpoint."""
@@ -186,6 +190,7 @@ class _SynergyCount:
     run_level: tuple[RunLevel, ...]
     method: str
     check_tolerance: str = "abs:1"
+    synergy: SynergyMeasure = COUNT
 
     def measure(self, context: CheckpointContext) -> float | None:
         """The count, or ``None`` where no synergy set applies or no k reaches the threshold."""
@@ -209,6 +214,7 @@ SYNERGY_COUNT = _SynergyCount(
             "final",
             label="synergies",
             description="spatial synergies (PCA) at the final checkpoint",
+            column="extra",
         ),
     ),
     method="pca",
@@ -233,8 +239,61 @@ SYNERGY_COUNT_NMF = _SynergyCount(
     method="nmf",
 )
 
-SYNERGY_COUNTS = (SYNERGY_COUNT, SYNERGY_COUNT_NMF)
-"""The two count metrics (synbench.builtin registers them)."""
+def parallel_count(context: CheckpointContext) -> int | None:
+    """Horn's parallel-analysis count of the checkpoint's spatial samples, or ``None`` where none applies.
+
+    The samples are the synergy set's (the windowed signal, every :data:`NMF_STRIDE`-th step of each
+    rollout: neighbouring steps are nearly equal, and the surrogates' eigenvalues would otherwise be
+    those of an effective sample size the data do not have); not applicable where the synergy set is
+    not (no window, degenerate, no variance). :func:`synbench.metrics.synergies.parallel_analysis_count`.
+    """
+    analysis = context.analysis
+    if analysis.window is None or is_degenerate(analysis.flag_reason):
+        return None
+    start, length = analysis.window
+    signal = context.batch.signal(context.settings.signal)
+    strided = signal[:, start : start + length : NMF_STRIDE, :].reshape(-1, signal.shape[2])
+    if not np.any(np.std(strided, axis=0) > 0):
+        return None
+    return synergies.parallel_analysis_count(strided)
+
+
+PARALLEL_COUNT = "synbench.parallel_count"
+"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the parallel-analysis count."""
+
+
+@dataclass(frozen=True)
+class ParallelAnalysisCount:
+    """The number of spatial PCA components above chance (Horn's parallel analysis) at one checkpoint."""
+
+    name: str = "synergy_count_pa"
+    direction: Direction = "neither"
+    unit: str = ""
+    description: str = (
+        "spatial PCA components whose variance exceeds the 95th percentile of 100 surrogates with each "
+        "joint's samples permuted independently (Horn's parallel analysis: no VAF level to choose)"
+    )
+    label: str = "synergies (PA)"
+    run_level: tuple[RunLevel, ...] = (
+        RunLevel(
+            "synergy_count_pa",
+            "final",
+            label="synergies (PA)",
+            description="components above chance (parallel analysis) at the final checkpoint",
+            column="extra",
+        ),
+    )
+    check_tolerance: str = "abs:1"
+    synergy: SynergyMeasure = COUNT
+
+    def measure(self, context: CheckpointContext) -> float | None:
+        """The count, or ``None`` where it does not apply."""
+        count = context.shared(PARALLEL_COUNT, parallel_count)
+        return None if count is None else float(count)
+
+
+SYNERGY_COUNTS = (SYNERGY_COUNT, SYNERGY_COUNT_NMF, ParallelAnalysisCount())
+"""The count metrics (synbench.builtin registers them)."""
 
 
 def synergy_file_bytes(context: CheckpointContext) -> bytes | None:

@@ -185,7 +185,7 @@ def test_a_suite_can_select_which_metrics_are_computed(fake_plugins, tmp_path):
     execute(plan_run(suite, out=tmp_path / "out"), plugins=fake_plugins)
     store = Store.open(tmp_path / "out")
     checkpoint = store.checkpoints(store.cells()[0]["id"])[0]
-    synergy = {"sa", "spatial_sa", "window_length", "rollout_spread", "flagged"}
+    synergy = {"sa", "spatial_sa", "window_length", "rollout_spread", "movement", "saturation", "flagged"}
     assert set(checkpoint["metrics"]) == synergy | {"energy", "performance"}
     store.close()
 

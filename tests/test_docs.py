@@ -357,24 +357,6 @@ def test_the_refusals_of_the_evaluate_guide_are_what_the_command_prints(tmp_path
     assert reproduced == len(NEED_NO_MODELS)
 
 
-def test_the_controls_table_of_docs_controls_md_is_the_codes_output():
-    """docs/controls.md's pass/fail table is docs/make_controls.py's: the page cannot drift from the code."""
-    import importlib.util
-
-    from synbench import controls
-
-    spec = importlib.util.spec_from_file_location("make_controls", REPO / "docs" / "make_controls.py")
-    make = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(make)
-    text = (REPO / "docs" / "controls.md").read_text(encoding="utf-8")
-    block = re.search(re.escape(make.START) + r"\n(.*?)" + re.escape(make.END), text, re.S)
-    assert block, "docs/controls.md lacks its controls-table markers"
-    assert block.group(1) == make.table_markdown(controls.control_table()), (
-        "docs/controls.md's table differs from synbench.controls; regenerate it with "
-        "`.venv/bin/python docs/make_controls.py`"
-    )
-
-
 def _make_architecture():
     import importlib.util
 

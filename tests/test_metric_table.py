@@ -198,19 +198,22 @@ def test_an_invalid_direction_is_refused():
         build_metric_table([Plain(direction="up")])
 
 
-def test_the_first_party_table_has_the_thesis_columns_per_task():
+def test_the_first_party_table_leads_with_the_valid_synergy_columns_then_the_thesiss():
     table = create_plugin_manager(load_entrypoints=False).metric_table()
     by_name = {d.name: d for d in table.run}
     shown = {
         task: [d.name for d in table.run if d.shown_for(task)]
         for task in ("distance", "tracking_rms", "height_rms")
     }
-    thesis = {
-        "distance": ["performance", "convergence_steps", "performance_energy", "energy", "fsa", "dsa", "sea"],
-        "tracking_rms": ["performance", "convergence_steps", "ee_index", "energy", "fsa", "dsa", "sea"],
-        "height_rms": ["performance", "convergence_steps", "energy", "energy_ref", "fsa", "dsa", "sea"],
+    task_columns = {
+        "distance": ["performance", "convergence_steps", "performance_energy", "energy"],
+        "tracking_rms": ["performance", "convergence_steps", "ee_index", "energy"],
+        "height_rms": ["performance", "convergence_steps", "energy", "energy_ref"],
     }
-    assert shown == {task: [*names, "synergy_count"] for task, names in thesis.items()}  # + how many
+    # the spatial SA and SEA pass their controls (docs/controls.md); FSA, DSA, SEA stay for the thesis
+    synergy = ["spatial_sa", "spatial_sea", "fsa", "dsa", "sea"]
+    assert shown == {task: [*names, *synergy] for task, names in task_columns.items()}
+    assert not by_name["synergy_count"].shown_for("distance")  # no count ranks unequal synergies
     assert [by_name[n].reduce for n in ("fsa", "dsa", "sea")] == ["final", "delta", "range"]
     assert all(by_name[n].source == "sa" and by_name[n].respects_flags for n in ("fsa", "dsa", "sea"))
     assert by_name["sea"].direction == "lower" and by_name["fsa"].direction == "higher"

@@ -140,7 +140,7 @@ def test_every_flag_reason_the_analysis_writes_is_counted_by_name() -> None:
 
 
 def test_the_summary_says_when_no_exact_test_could_reach_the_level() -> None:
-    from synbench_reports.tables import comparison_lines
+    from synbench_reports.summary import comparison_lines
 
     def report(floor: float) -> dict:
         metric = {"mean": 1.0, "sd": 0.1}

@@ -73,7 +73,10 @@ def test_the_verdict_words():
     assert verdict([1, 1, 1], [0.01, 0.2, 0.04]) == "robust in direction"
     assert verdict([-1, 1], [0.01, 0.01]) == "direction depends on the protocol"
     assert verdict([1, None], [0.01, None]) == "inconclusive"
-    assert verdict([1, 0], [0.01, 1.0]) == "direction depends on the protocol"
+    # a null (ρ = 0) is no direction: not a change of sign, but not the claim either
+    assert verdict([-1, -1, 0, -1], [0.01, 0.02, 1.0, 0.03]) == "inconclusive"
+    assert verdict([1, 0, -1], [0.01, 1.0, 0.01]) == "direction depends on the protocol"
+    assert verdict([0, 0], [1.0, 1.0]) == "inconclusive"
     assert set(VERDICTS) == {
         "robust",
         "robust in direction",
@@ -141,3 +144,14 @@ def test_an_evaluated_cell_keeps_its_sweep_while_it_has_that_value():
     assert _kept_sweep(("dof", 7.0), params, "sac", sac) == ("dof", 7.0)
     assert _kept_sweep(("sac.verbose", True), params, "sac", {"verbose": 1}) is None
     assert _kept_sweep(("sac.missing", None), params, "sac", sac) is None
+
+
+def test_a_null_under_one_protocol_is_named_and_the_claim_is_inconclusive():
+    """Seen on a held-out store: spatial SEA ρ = 0.000 under motor-0.05, every other protocol negative."""
+    def report(rho):
+        trend = {"algorithm": "sac", "metric": "spatial_sea", "rho": rho, "p": 0.5, "p_study": 0.5}
+        return {"studies": [{"title": "T", "param": "dof", "trends": [trend]}], "tables": []}
+
+    rows = robustness_table({"none": report(-0.8), "motor-0.05": report(0.0), "signal-0.1": report(-0.6)})
+    assert rows[0]["verdict"] == "inconclusive"
+    assert rows[0]["nulls"] == ["motor-0.05"]

@@ -66,7 +66,7 @@ def test_the_chance_level_is_seeded_and_says_how_often_a_shuffle_is_as_similar()
 
 
 def test_a_synergy_set_round_trips_through_its_stored_file(tmp_path):
-    found = decompose(controls.latent_actions(2)[:, 300:700].reshape(-1, controls.JOINTS))
+    found = decompose(controls.latent_actions(2, equal=True)[:, controls.LEAD :].reshape(-1, 7))
     path = tmp_path / "s.npz"
     path.write_bytes(found.to_bytes())
     back = load_synergy_set(path)
@@ -82,9 +82,9 @@ def test_both_counts_read_one_decomposition_per_checkpoint(monkeypatch):
     real = extraction.decompose
     monkeypatch.setattr(extraction, "decompose", lambda *a, **k: calls.append(1) or real(*a, **k))
     protocol = controls.PROTOCOLS[0]
-    batch = controls.apply_protocol(controls.latent_actions(3), protocol.variability)
-    settings = controls.control_settings("spatial_sa", protocol, controls.JOINTS)
-    context = CheckpointContext(batch, controls.control_info(controls.JOINTS), settings)
+    batch = controls.apply_protocol(controls.latent_actions(3, equal=True), protocol.variability)
+    settings = controls.control_settings(None, protocol, controls.ARM_SHAPE)
+    context = CheckpointContext(batch, controls.control_info(7), settings)
     assert SYNERGY_COUNT.measure(context) == 3.0
     assert SYNERGY_COUNT_NMF.measure(context) == 5.0  # a signed synergy splits into two (about 2k)
     assert len(calls) == 1
@@ -104,7 +104,7 @@ def validation() -> list[dict]:
 def test_the_controls_are_counted_and_recovered_and_an_unrelated_mixing_scores_at_chance(validation):
     for row in validation:
         where = f"{row['family']} k={row['k']} {row['protocol']}"
-        if row["k"] == controls.JOINTS:  # full-dimensional: a threshold count cannot identify it
+        if row["k"] == synergy_controls.JOINTS:  # full-dimensional: a threshold count cannot identify it
             continue
         count = row["pca_count"] if row["family"] == "signed" else row["nmf_count"]
         assert count == row["k"], where

@@ -293,7 +293,7 @@ def test_a_bad_agent_evaluation_is_refused_with_its_key_path(profile, own, messa
 
 
 def test_validate_and_the_reports_name_the_agents_of_each_variability():
-    from synbench_reports.tables import variability_note
+    from synbench_reports.summary import variability_note
 
     from synbench.cli.validate import _variability_notes
 
@@ -343,7 +343,7 @@ def test_validate_and_the_reports_name_the_agents_of_each_variability():
     ],
 )
 def test_the_reports_and_validate_word_a_variability_as_the_core_does(setting):
-    from synbench_reports.tables import variability_note
+    from synbench_reports.summary import variability_note
 
     report = {"suite": {"evaluation": {"variability": setting.as_dict()}}, "cells": []}
     note = variability_note(report)

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from synbench import aggregate_report
 from synbench_reports.escaping import mathtext_literal
+from synbench_reports.validity_views import MARKS
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -19,7 +20,7 @@ if TYPE_CHECKING:  # pragma: no cover
 REPORT_REPS = 1000
 """Bootstrap resamples of the reports' aggregates."""
 
-METRICS = ("performance", "fsa", "sea")
+METRICS = ("performance", "spatial_sa", "spatial_sea", "fsa", "sea")
 
 HEADERS = ["metric", "algorithm", "runs", "IQM [95% CI]", "optimality gap", "P(better than)"]
 
@@ -42,7 +43,9 @@ def aggregate_rows(result: Mapping[str, Any]) -> list[list[str]]:
     for block in result["aggregates"]:
         for algorithm, entry in block["algorithms"].items():
             better = "; ".join(f"{i['y']} {_cell(i)}" for i in block["improvement"] if i["x"] == algorithm)
-            rows.append([block["metric"], algorithm, str(entry["runs"]), _cell(entry["iqm"]),
+            validity = block.get("validity")
+            name = block["metric"] + ("" if validity is None else f" {MARKS.get(validity['status'], '?')}")
+            rows.append([name, algorithm, str(entry["runs"]), _cell(entry["iqm"]),
                          _cell(entry["optimality_gap"]), better or "—"])  # fmt: skip
     return rows
 

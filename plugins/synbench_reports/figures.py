@@ -27,6 +27,7 @@ from synbench_reports.escaping import mathtext_literal
 from synbench_reports.posture_figures import postural_synergies, postures_over_training
 from synbench_reports.synergy_figures import synergy_heatmaps, synergy_over_training
 from synbench_reports.tables import adjusted_p
+from synbench_reports.validity_views import MARKS, metric_status, title_words
 
 Report = Mapping[str, Any]
 REGIONS = ("optimal", "redundant", "underperformed", "unfit")
@@ -140,7 +141,9 @@ def _axis_label(report: Report, metric: str, label: str | None = None, run_level
     entry = next((m for m in definitions if m["name"] == metric), {})
     text = (table or {}).get("labels", {}).get(metric) or entry.get("label") or metric
     unit = entry.get("unit") or (report["units"].get(metric, "") if run_level else "")
-    return _literal(f"{text} [{unit}]" if unit else f"{text} [—]")
+    status = metric_status(report, metric, label)
+    mark = "" if status is None else f" {MARKS.get(status, '?')}"
+    return _literal(f"{text} [{unit}]{mark}" if unit else f"{text} [—]{mark}")
 
 
 def _finite(value: Any) -> bool:
@@ -204,7 +207,7 @@ def synergy_development(report: Report, label: str) -> Figure | None:
     for ax, (algorithm, curves) in zip(axes, groups.items(), strict=True):
         for step, curve in curves.items():
             ax.plot(np.arange(1, len(curve) + 1), curve, color=cmap(norm(step)), lw=1.4, marker=".")
-        _set_title(ax, f"{label} — {algorithm}", 10)
+        _set_title(ax, f"{label} — {algorithm}{title_words(report, 'sa', label)}", 10)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("number of spatiotemporal components k [—]")
         ax.set_ylabel("R² [—]")
@@ -373,7 +376,7 @@ def sweep_sea(report: Report, group: tuple[str, str]) -> Figure | None:
     ax.set_xticks([position[v] for v in values], [_literal(v) for v in values])
     ax.set_xlabel(_literal(f"{param} (swept parameter)"))
     ax.set_ylabel(_axis_label(report, "sea", run_level=True))
-    _set_title(ax, f"{name}: SEA along {param} (mean ± sd over seeds)", 10)
+    _set_title(ax, f"{name}: SEA along {param} (mean ± sd over seeds){title_words(report, 'sea')}", 10)
     ax.legend(fontsize=8)
     return fig
 
@@ -456,7 +459,7 @@ def performance_sea(report: Report, kind: str) -> Figure | None:
     ax.set_xlabel(_axis_label(report, "sea", run_level=True))
     better = "lower is better, axis inverted" if direction == "lower" else "higher is better"
     ax.set_ylabel(f"{_axis_label(report, 'performance', tables[0]['agent'], run_level=True)} ({better})")
-    _set_title(ax, f"performance vs SEA ({kind}); split at the medians", 10)
+    _set_title(ax, f"performance vs SEA ({kind}); split at the medians{title_words(report, 'sea')}", 10)
     return fig
 
 

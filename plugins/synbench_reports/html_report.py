@@ -22,6 +22,7 @@ from synbench_reports.aggregate_views import (
     report_aggregates,
     sample_efficiency_figure,
 )
+from synbench_reports.summary import summary_lines
 from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
     ADJUSTED_IN_BRACKETS,
@@ -32,7 +33,6 @@ from synbench_reports.tables import (
     mean_sd,
     study_headers,
     study_rows,
-    summary_lines,
 )
 
 _STYLE = """

@@ -9,6 +9,7 @@ from typing import Any, TextIO
 from synbench_reports.aggregate_views import HEADERS as AGGREGATE_HEADERS
 from synbench_reports.aggregate_views import aggregate_rows, caption, report_aggregates
 from synbench_reports.escaping import csv_cell, markdown, one_line, terminal
+from synbench_reports.summary import summary_lines, variability_note
 from synbench_reports.synergy_tables import section_blocks
 from synbench_reports.tables import (
     ADJUSTED_IN_BRACKETS,
@@ -23,9 +24,8 @@ from synbench_reports.tables import (
     small_sample_note,
     study_headers,
     study_rows,
-    summary_lines,
-    variability_note,
 )
+from synbench_reports.validity_views import validity_note
 
 _FLAG_KINDS = (
     ("travelled", "near-static"),
@@ -69,8 +69,9 @@ def _evaluated_note(report: Mapping[str, Any], label: str) -> str | None:
 
 
 def table_notes(report: Mapping[str, Any], table: Mapping[str, Any]) -> list[str]:
-    """The notes under one leaderboard: evaluated runs, windows, flags, degenerate values, small samples."""
+    """The notes under one leaderboard: synergy validity, evaluated runs, windows, flags, degenerates, n."""
     notes = (
+        validity_note(table),
         _evaluated_note(report, table["agent"]),
         _windows_note(report, table["agent"]),
         _flag_note(report, table["agent"]),

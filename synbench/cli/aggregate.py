@@ -20,7 +20,9 @@ FORMATS = ("rich", "json")
 def aggregate(
     store: Path = typer.Argument(..., help="A results directory."),
     metrics: list[str] = typer.Option(
-        None, "--metric", help="A run-level metric (repeatable; default: performance, fsa, sea)."
+        None,
+        "--metric",
+        help="A run-level metric (repeatable; default: performance, spatial_sa, spatial_sea, fsa, sea).",
     ),
     reps: int = typer.Option(2000, "--reps", min=100, max=1_000_000, help="Bootstrap resamples."),
     seed: int = typer.Option(20211206, "--seed", min=0, help="Seed of the bootstrap."),
@@ -76,6 +78,15 @@ def _cell(entry: dict) -> str:
     return f"{entry['value']:.3f} [{entry['low']:.3f}, {entry['high']:.3f}]"
 
 
+MARKS = {"pass": " ✓", "fail": " ✗", "not assessed": " ?"}
+"""A synergy metric's validity beside its name (docs/controls.md)."""
+
+
+def _metric(block: dict) -> str:
+    validity = block.get("validity")
+    return block["metric"] + ("" if validity is None else MARKS.get(validity["status"], ""))
+
+
 def _rows(result: dict) -> list[list[str]]:
     rows = []
     for block in result["aggregates"]:
@@ -83,7 +94,7 @@ def _rows(result: dict) -> list[list[str]]:
             better = ", ".join(f"{i['y']}: {_cell(i)}" for i in block["improvement"] if i["x"] == algorithm)
             rows.append(
                 [
-                    block["metric"],
+                    _metric(block),
                     algorithm,
                     str(entry["runs"]),
                     _cell(entry["iqm"]),
@@ -116,6 +127,15 @@ def _print(result: dict) -> None:
         console.print(
             plain(f"{block['metric']}: tasks {tasks}; {block['reps']} resamples, seed {block['seed']}")
         )
+        validity = block.get("validity")
+        if validity is not None and validity["status"] == "fail":
+            console.print(
+                plain(
+                    f"  ✗ not a synergy measure under {', '.join(validity['protocols'])} in "
+                    f"{sum(s == 'fail' for s in validity['tasks'].values())} of {len(validity['tasks'])} "
+                    f"tasks: {'; '.join(validity['reasons'])} (docs/controls.md)"
+                )
+            )
         if block["tasks_left_out"]:
             console.print(
                 plain(f"  left out (an algorithm without a value): {', '.join(block['tasks_left_out'])}")

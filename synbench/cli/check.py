@@ -16,6 +16,8 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from synbench.cli.blocks import plain
+
 REGRESSION = 1
 FORMATS = ("rich", "json")
 _STYLES = {"regression": "bold red", "lost": "bold red", "improved": "green", "changed": "yellow"}
@@ -170,9 +172,12 @@ def check(
         suite_check = store.latest_run()["suite"].get("check") or {}
         tolerances = tolerances_for(frozen, rules, suite_check)
         report = run_check(frozen, store, tolerances, allow_missing=allow_missing)
+        report["validity"] = gated_validity(store, [m["name"] for m in frozen["metrics"]])
     finally:
         store.close()
     report["baseline"] = str(baseline_file)
+    for warning in validity_warnings(report["validity"]):
+        Console(stderr=True, highlight=False).print(plain(warning))
     if report_format == "json":
         sys.stdout.write(json.dumps(report, indent=2, allow_nan=False) + "\n")
     else:
@@ -184,6 +189,37 @@ def check(
         atomic_write_text(junit, junit_xml(report))
     if report["regressions"]:
         raise typer.Exit(REGRESSION)
+
+
+def gated_validity(store: Any, names: list[str]) -> dict[str, Any]:
+    """Each gated run-level metric that is a synergy measure: its validity at the run's protocol and shape.
+
+    ``{metric: {"status", "tasks", "reasons", "protocols"}}`` (:func:`synbench.report_validity
+    .report_metric_validity`), judged on the controls as every report judges it (docs/controls.md).
+    """
+    from synbench.leaderboard import build_report
+    from synbench.report_validity import report_metric_validity
+
+    report = build_report(store)
+    found = {name: report_metric_validity(report, name) for name in names}
+    return {name: entry for name, entry in found.items() if entry is not None}
+
+
+def validity_warnings(validity: dict[str, Any]) -> list[str]:
+    """One line naming the gated metrics that fail their synergy controls under the run's protocol.
+
+    The gate still checks them (a regression in any number is a regression): the warning says that a
+    change there is no change of synergy (docs/ci.md, "Gating on synergy").
+    """
+    failing = [name for name, entry in validity.items() if entry["status"] == "fail"]
+    if not failing:
+        return []
+    protocols = list(dict.fromkeys(p for name in failing for p in validity[name]["protocols"]))
+    return [
+        f"warning: {len(failing)} gated metric(s) fail their synergy controls under {', '.join(protocols)} "
+        f"at this run's shape, so a change in them is no change of synergy: {', '.join(failing)} "
+        "(docs/controls.md; `--format json` has the reasons)"
+    ]
 
 
 def register(app: typer.Typer) -> None:

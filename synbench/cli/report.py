@@ -10,13 +10,24 @@ from typing import Any, TextIO
 import typer
 
 
-def render_report(out: Path, report_format: str, test: str = "welch", output: Path | None = None) -> None:
-    """Build the report of the store at ``out`` and render it with the reporter ``report_format``."""
+def render_report(
+    out: Path,
+    report_format: str,
+    test: str = "welch",
+    output: Path | None = None,
+    robustness: Path | None = None,
+) -> None:
+    """Build the report of the store at ``out`` and render it with the reporter ``report_format``.
+
+    ``robustness``: a ``robustness.json`` whose verdicts every claim line of the Summary states; without
+    it, one found beside the store (:func:`synbench.robustness.robustness_beside`) is used.
+    """
     import sqlite3
 
     from synbench.errors import StoreError
     from synbench.leaderboard import build_report
     from synbench.plugins import load_plugins
+    from synbench.robustness import read_robustness, robustness_beside
     from synbench.store import Store, atomic_write_text, check_output_file
 
     reporter = load_plugins().reporters.get(report_format)
@@ -32,6 +43,9 @@ def render_report(out: Path, report_format: str, test: str = "welch", output: Pa
         ) from None
     finally:
         store.close()
+    found = robustness if robustness is not None else robustness_beside(out)
+    if found is not None:
+        report["robustness"] = read_robustness(found)
     if output is None:
         render_with_store(reporter, report, sys.stdout, out)
         return
@@ -127,6 +141,12 @@ def report(
         "-o",
         help="Write to this file instead of stdout (.md, .json, .csv, .html, .txt imply the format).",
     ),
+    robustness: Path = typer.Option(
+        None,
+        "--robustness",
+        help="A robustness.json of `synbench robustness` over this store: every claim line says its "
+        "verdict (default: one found in RESULTS/ or RESULTS-robustness/).",
+    ),
 ) -> None:
     """Render the leaderboard of RESULTS (from the store alone)."""
     from synbench.errors import SynbenchError
@@ -135,7 +155,7 @@ def report(
     if test not in TESTS:
         raise SynbenchError(f"--test: unknown test '{test}'; valid tests: {', '.join(TESTS)}")
     chosen = output_format(report_format, output)
-    render_report(results, chosen, test, output)
+    render_report(results, chosen, test, output, robustness)
     if output is not None:
         typer.echo(f"wrote {chosen} report to {output}", err=True)
 

@@ -276,12 +276,30 @@ def run_with_progress(
     for outcome in failed:
         console.print(Text.assemble((f"cell {outcome.cell_id} failed: ", "red"), str(outcome.error)))
     if not quiet:
-        render_report(plan.out, report_format)
+        render_report(plan.out, report_format)  # judges the synergy metrics' validity and keeps it
+    else:
+        keep_validity(plan.out)
     if failed:
         raise SynbenchError(
             f"{len(failed)} of {len(outcomes)} cells failed (details above and in the store); "
             f"finished cells are kept, re-run the same command to retry the others"
         )
+
+
+def keep_validity(out: Path) -> None:
+    """Judge the store's synergy metrics on their controls and keep the verdicts (``validity.json``).
+
+    What a leaderboard does on its way; a ``--quiet`` run prints none, so it does this alone, and every
+    later report reads the kept verdicts (:mod:`synbench.report_validity`).
+    """
+    from synbench.leaderboard import build_report
+    from synbench.store import Store
+
+    store = Store.open(out)
+    try:
+        build_report(store)
+    finally:
+        store.close()
 
 
 def register(app: typer.Typer) -> None:

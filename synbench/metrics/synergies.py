@@ -224,3 +224,58 @@ def shuffled_chance(
     hits = int(np.sum(values >= observed - 1e-12))
     p95 = float(np.percentile(values, 95))
     return Chance(float(values.mean()), p95, (1 + hits) / (1 + shuffles), shuffles)
+
+
+PA_SHUFFLES = 100
+"""Surrogates of a parallel analysis (each joint's samples permuted independently)."""
+
+PA_PERCENTILE = 95.0
+"""The surrogate eigenvalues' percentile an observed eigenvalue must exceed."""
+
+PA_SEED = 19650
+"""Seed of the parallel analysis's permutations (the same surrogates for every checkpoint)."""
+
+
+def parallel_analysis_count(
+    X: np.ndarray, shuffles: int = PA_SHUFFLES, percentile: float = PA_PERCENTILE, seed: int = PA_SEED
+) -> int:
+    """Horn's parallel analysis: how many principal components carry more variance than chance.
+
+    Horn (1965, *Psychometrika* 30: 179–185): the i-th eigenvalue of the covariance of the centred
+    N × J samples ``X`` counts when it exceeds the ``percentile`` of the i-th eigenvalue of ``shuffles``
+    surrogates in which every joint's N samples are permuted independently (each joint keeps its own
+    values and variance, the covariation between joints is destroyed); the count is the number of leading
+    components that do, so it stops at the first that does not. Covariance, not correlation: synbench
+    never rescales joints (docs/metrics.md §1.1), so a surrogate's eigenvalues are about the joints' own
+    variances, sorted, and a synergy counts when it carries more variance than the strongest joint would
+    alone if the joints were independent. A weak synergy (the third of three whose variances fall as
+    1 : 1/4 : 1/9) is therefore not counted: the count answers "how many components beat independent
+    joints", with no threshold to choose, not "how many latent synergies drive the joints".
+
+    Args:
+        X: (N, J) samples, one row per (rollout, step).
+        shuffles: surrogates (S).
+        percentile: in (0, 100).
+        seed: seed of the permutations.
+
+    Returns:
+        The count, 0..J.
+
+    Raises:
+        ValueError: a non-finite ``X`` or one without variance.
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or not np.all(np.isfinite(X)):
+        raise ValueError(f"X must be a finite (N, J) matrix, got shape {X.shape}")
+    centred = X - X.mean(axis=0, keepdims=True)
+    n = centred.shape[0]
+    observed = np.linalg.eigvalsh(centred.T @ centred / n)[::-1]
+    if not observed[0] > 0.0:
+        raise ValueError("X has no variance: there is nothing to count")
+    rng = np.random.default_rng(seed)
+    surrogate = np.empty((shuffles, centred.shape[1]))
+    for s in range(shuffles):
+        shuffled = rng.permuted(centred, axis=0)  # each column permuted on its own
+        surrogate[s] = np.linalg.eigvalsh(shuffled.T @ shuffled / n)[::-1]
+    above = observed > np.percentile(surrogate, percentile, axis=0)
+    return int(above.size if above.all() else np.argmin(above))
