@@ -107,6 +107,8 @@ __all__ = [
     "with_seed_count",
 ]
 
+from synbench.toml_depth import too_deep
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -134,19 +136,30 @@ def read_toml(path: Path) -> dict[str, Any]:
         raise SuiteError(
             f"{path}: no such suite file. Standard suites live in suites/ (e.g. suites/locomotion.toml)."
         )
-    too_deep = f"{path}: tables or arrays nested too deeply; a suite file nests at most {MAX_DEPTH} levels"
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SuiteError(f"{path}: TOML syntax error: {exc}") from None
     except UnicodeDecodeError as exc:
         raise SuiteError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
-    except RecursionError:
-        raise SuiteError(too_deep) from None
+    except RecursionError:  # the parser recurses per level: say where from the text itself
+        raise SuiteError(_too_deep_message(path, text, None)) from None
     where = _too_deep(data)
     if where is not None:
-        raise SuiteError(f"{too_deep} (at {where})")
+        raise SuiteError(_too_deep_message(path, text, where))
     return data
+
+
+def _too_deep_message(path: Path, text: str, where: str | None) -> str:
+    """One line: the line and key path where the nesting starts, the limit, and what to do."""
+    found = too_deep(text, MAX_DEPTH)  # None: not found by the scan (it should not happen): the parsed path
+    place = f"line {found.line}: {found.path or '(top level)'}" if found is not None else where or "(unknown)"
+    return (
+        f"{path}: {place}: tables or arrays nested more than {MAX_DEPTH} levels deep from here; a suite "
+        "file nests at most {MAX_DEPTH} levels: give the value fewer levels (a [table] per level, or a "
+        "flat table of keys)".replace("{MAX_DEPTH}", str(MAX_DEPTH))
+    )
 
 
 def _check_agent_training(source: str, suite: Suite) -> None:

@@ -69,9 +69,10 @@ CASES: dict[str, Bad] = {
     "file-missing": bad(None, "no such suite file"),
     "file-toml-syntax": bad(suite() + "steps = = 3\n", "TOML syntax error"),
     "file-not-utf8": bad(suite().encode() + b"\n# \xff\xfe\n", "not a UTF-8 text file"),
-    "file-tables-nested-3000-deep": bad(DEEP_TABLES, "nested too deeply"),
-    "file-arrays-nested-3000-deep": bad(DEEP_ARRAYS, "nested too deeply"),
-    "file-nested-40-deep": bad(DEEP_40, "nested too deeply", "agents[0].params.p"),
+    # the line and key path where the nesting starts, even where the parser itself ran out of recursion
+    "file-tables-nested-3000-deep": bad(DEEP_TABLES, "line 3: suite.x: tables or arrays nested more than 32"),
+    "file-arrays-nested-3000-deep": bad(DEEP_ARRAYS, "line 1: seeds: tables or arrays nested more than 32"),
+    "file-nested-40-deep": bad(DEEP_40, "line 3: agents[0].params: tables or arrays nested", "at most 32"),
     "file-3000-unknown-keys": bad(MANY_KEYS, "unknown_0: unknown key", "… and 2990 more", capped=True),
     "file-profile-key": bad("profile = 'smoke'\n" + suite(), "profile: unknown key"),
     # ---- unknown keys, at every level
