@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from synbench.robustness import DEFAULT_GRID, VERDICTS, claims_of, protocol, robustness_table, verdict
@@ -155,3 +157,29 @@ def test_a_null_under_one_protocol_is_named_and_the_claim_is_inconclusive():
     rows = robustness_table({"none": report(-0.8), "motor-0.05": report(0.0), "signal-0.1": report(-0.6)})
     assert rows[0]["verdict"] == "inconclusive"
     assert rows[0]["nulls"] == ["motor-0.05"]
+
+
+def test_the_terminal_table_reads_at_80_columns_without_cutting_a_claim_or_a_verdict():
+    from rich.console import Console
+
+    from synbench.cli.robustness import _table
+
+    names = [p.name for p in DEFAULT_GRID]
+    signs = [1, -1, -1, 0, -1, 1, -1]
+    row = {
+        "label": "spatial_sea along torque_scale (sac)",
+        "protocols": {
+            n: {"sign": s, "p_adjusted": 0.5, "validity": "pass"} for n, s in zip(names, signs, strict=True)
+        },
+        "p_union": 1.0,
+        "verdict": "direction depends on the protocol",
+        "nulls": ["motor-0.05"],
+    }
+    console = Console(width=80, record=True)
+    console.print(_table([row], names))
+    text = console.export_text()
+    assert max(len(line) for line in text.splitlines()) <= 80
+    assert "…" not in text  # nothing cut: long cells wrap
+    flat = " ".join(re.sub("[│┃┏┓┗┛━┡┩╇┳┻└┘┌┐─┼┬┴]", " ", text).split())  # the cells' words, in order
+    assert "+−−0−+−" in text and "(null under motor-0.05)" in flat and "1 none, 2 motor-0.01" in flat
+    assert flat.count("torque_scale (sac)") == 1

@@ -201,23 +201,53 @@ def _report(path: Path) -> dict:
         opened.close()
 
 
-def _table(rows: list[dict], names: list[str]) -> Table:
-    table = Table(title="Claims across the evaluation protocols: sign (adjusted p)")
-    table.add_column("claim")
+SIGNS = {1: "+", -1: "−", 0: "0"}
+
+
+def _signs(row: dict, names: list[str]) -> str:
+    """One character per protocol, in the grid's order: + / − / 0 (a null), · where it is untestable."""
+    out = []
     for name in names:
-        table.add_column(plain(name))
-    table.add_column("verdict")
+        cell = row["protocols"].get(name)
+        out.append("·" if cell is None or cell["sign"] is None else SIGNS[cell["sign"]])
+    return "".join(out)
+
+
+def _invalid(row: dict, names: list[str]) -> str:
+    """How many protocols judge the claim's metric no synergy measure (its controls fail there)."""
+    judged = [row["protocols"].get(n) for n in names]
+    failing = [n for n, c in zip(names, judged, strict=True) if c is not None and c.get("validity") == "fail"]
+    if not any(c is not None and c.get("validity") for c in judged):
+        return "—"
+    return f"✗ {len(failing)}/{len(names)}" if failing else "✓"
+
+
+def _table(rows: list[dict], names: list[str]) -> Table:
+    """The claims across the protocols, readable at 80 columns.
+
+    One sign per protocol in a string whose order the caption gives, the largest adjusted p, the metric's
+    validity, the verdict; long claims and verdicts wrap instead of being cut.
+    """
+    legend = ", ".join(f"{i + 1} {name}" for i, name in enumerate(names))
+    table = Table(
+        title="Claims across the evaluation protocols",
+        caption=plain(
+            f"signs per protocol, in order: {legend}; · untestable. valid: the claim's synergy metric "
+            "fails its controls under ✗ k of the protocols (docs/controls.md), ✓ under none"
+        ),
+        caption_justify="left",
+    )
+    table.add_column("claim", overflow="fold", ratio=3)
+    table.add_column("signs", no_wrap=True)
+    table.add_column("max adj. p", justify="right", no_wrap=True)
+    table.add_column("valid", no_wrap=True)
+    table.add_column("verdict", overflow="fold", ratio=2)
     for row in rows:
-        cells = []
-        for name in names:
-            cell = row["protocols"].get(name)
-            if cell is None or cell["sign"] is None:
-                cells.append(plain("n/a"))
-            else:
-                mark = {1: "+", -1: "−", 0: "0"}[cell["sign"]]
-                adjusted = cell["p_adjusted"]
-                cells.append(plain(mark if adjusted is None else f"{mark} ({adjusted:.2g})"))
-        table.add_row(plain(row["label"]), *cells, plain(row["verdict"]))
+        union = "—" if row.get("p_union") is None else f"{row['p_union']:.2g}"
+        verdict = row["verdict"] + (f" (null under {', '.join(row['nulls'])})" if row.get("nulls") else "")
+        table.add_row(
+            plain(row["label"]), _signs(row, names), union, _invalid(row, names), plain(verdict)
+        )
     return table
 
 
