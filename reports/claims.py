@@ -48,10 +48,13 @@ from scipy import stats as scipy_stats
 from synbench.metric_table import reduction, steps_kept_past
 from synbench.metrics import exact
 from synbench.metrics.stats import compare, exact_p_min, summary
+from synbench.report_validity import report_metric_validity
 from synbench.studies import spearman_trend
 
 FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
 RUN_METRICS = (
+    "spatial_sa",
+    "spatial_sea",
     "fsa",
     "dsa",
     "sea",
@@ -64,8 +67,9 @@ RUN_METRICS = (
     "ucm_z",
 )
 SWEEP_METRICS = (
-    "sea",
     "spatial_sea",
+    "spatial_sa",
+    "sea",
     "fsa",
     "performance",
     "window_error",
@@ -809,8 +813,19 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
     else:
         claims = algorithms_claims(report, args.a, args.b)
     claims["variability"] = variability(report)
+    claims["validity"] = validity(report)
     claims["store_suite"] = report["suite"]
     return claims
+
+
+def validity(report: Mapping[str, Any]) -> dict[str, Any]:
+    """Each synergy metric's validity at the store's protocol and shape, as every report shows it.
+
+    ``{run metric: {"status", "tasks", "reasons", "protocols"}}`` (:mod:`synbench.report_validity`): a
+    claim on a metric whose status is ``fail`` is not a synergy finding under the store's protocol.
+    """
+    found = {m["name"]: report_metric_validity(report, m["name"]) for m in report.get("metrics", [])}
+    return {name: entry for name, entry in found.items() if entry is not None}
 
 
 P_KEYS = ("p", "p_slope", "spearman_p", "p_exact")

@@ -279,6 +279,16 @@ def _p(test: Mapping[str, Any] | None, key: str = "p") -> str:
     return f"{test[key]:.2g}" if adjusted is None else f"{test[key]:.2g}, adjusted {adjusted:.2g}"
 
 
+def validity_words(claims: Mapping[str, Any], metric: str) -> str:
+    """✓ / ✗ (with the reasons) / ? for a synergy metric, as the reports judge it; — for another metric."""
+    entry = (claims.get("validity") or {}).get(metric)
+    if entry is None:
+        return "—"
+    if entry["status"] == "fail":
+        return f"✗ {'; '.join(entry['reasons'])} ({', '.join(entry['protocols'])})"
+    return {"pass": "✓", "not assessed": "?"}.get(entry["status"], "?")
+
+
 def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
     """Markdown lines of the headline numbers in ``claims.json`` (a table per study kind)."""
     if kind == "sweep":
@@ -287,8 +297,8 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
         values = list(claims[metrics[0]]["by_value"]) if metrics else []
         exact = any("spearman_p_min" in claims[m] for m in metrics)
         heading = "Spearman ρ (exact p, Holm-adjusted)" if exact else "Spearman ρ (p)"
-        out = [f"| metric | {' | '.join(f'{param} = {v}' for v in values)} | {heading} | n |"]
-        out.append("|---|" + "---|" * (len(values) + 2))
+        out = [f"| metric | {' | '.join(f'{param} = {v}' for v in values)} | {heading} | n | valid here |"]
+        out.append("|---|" + "---|" * (len(values) + 3))
         for m in metrics:
             entry = claims[m]
             cells = [_ms(entry["by_value"].get(v)) for v in values]
@@ -298,7 +308,7 @@ def headline(claims: Mapping[str, Any], kind: str) -> list[str]:
                 else f"{entry['spearman_rho']:.2f} ({_p(entry, 'spearman_p')})"
             )
             n = sum(v.get("n", 0) for v in entry["by_value"].values())  # the cells where m is defined
-            out.append(f"| {m} | {' | '.join(cells)} | {rho} | {n} |")
+            out.append(f"| {m} | {' | '.join(cells)} | {rho} | {n} | {validity_words(claims, m)} |")
         out.append("")
         out.append(f"{claims['flagged_checkpoints']} of {claims['checkpoints']} checkpoints flagged.")
         if exact:
@@ -593,7 +603,8 @@ def robustness_lines(document: Mapping[str, Any]) -> list[str]:
         "The same kept models re-evaluated under each protocol of `synbench robustness` (nothing retrained): "
         "each claim's sign and, in brackets, its p adjusted across that protocol's report; the verdict needs "
         'the same sign everywhere, and for "robust" the largest adjusted p (the intersection–union test) '
-        "below 0.05.",
+        "below 0.05. ✓ / ✗: the claim's synergy metric passes / fails its controls under that protocol "
+        "at the store's shape (docs/controls.md); a sign read where it fails is no synergy finding.",
         "",
         "| claim | " + " | ".join(markdown(n) for n in names) + " | largest adjusted p | verdict |",
         "|---|" + "---|" * (len(names) + 2),
@@ -607,7 +618,8 @@ def robustness_lines(document: Mapping[str, Any]) -> list[str]:
                 continue
             mark = {1: "+", -1: "−", 0: "0"}[cell["sign"]]
             p = cell.get("p_adjusted")
-            cells.append(mark if p is None else f"{mark} ({p:.2g})")
+            valid = {"fail": " ✗", "pass": " ✓"}.get(cell.get("validity") or "", "")
+            cells.append((mark if p is None else f"{mark} ({p:.2g})") + valid)
         union = "—" if row.get("p_union") is None else f"{row['p_union']:.2g}"
         out.append(
             f"| {markdown(row['label'])} | "
