@@ -528,6 +528,8 @@ class Metric(Protocol):
             ``unit`` per performance kind (:data:`PERFORMANCE_KINDS`).
         check_tolerance: the default tolerance rule of ``synbench check`` (docs/ci.md) for all its
             run-level values, e.g. ``"abs:0.5"``, or a mapping run-level name → rule.
+        synergy: a :class:`synbench.SynergyMeasure` for a synergy metric: checked on controls of known
+            synergy at each run's protocol and shape (:mod:`synbench.validity`), its columns marked.
     """
 
     name: str
@@ -540,8 +542,6 @@ class Metric(Protocol):
 
         ``context`` (:class:`synbench.CheckpointContext`) holds the checkpoint's rollouts
         (``context.batch``), agent (``context.agent``), settings (``context.settings``) and step, and what
-        synergy: a :class:`synbench.SynergyMeasure` for a synergy metric: checked on controls of known
-            synergy at each run's protocol and shape (:mod:`synbench.validity`), its columns marked.
         its metrics share: the synergy analysis (``context.analysis``, ``context.window``) and any result
         shared by key (``context.shared(key, compute)``), each computed once per checkpoint.
         """
