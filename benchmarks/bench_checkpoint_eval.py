@@ -22,8 +22,9 @@ synergy files' bytes, pickling the message, the driver's write) and ``other`` (t
 ``on_checkpoint``). **Cold** is the first checkpoint of a fresh cell runner (its envs built, the first
 metric calls); the first case's cold checkpoint also pays this process's one-time imports (scikit-learn's
 NMF, scipy). **Warm** is the mean of the later checkpoints, interleaved with the bare loop as
-bare, synbench, synbench, bare, … so that a shared machine's load hits both alike. ``ratio`` is warm
-synbench seconds over bare seconds.
+bare, synbench, synbench, bare, … so that a shared machine's load hits both alike. ``ratio_warm`` is warm
+synbench seconds over bare seconds (means; ``ratio_warm_median``: medians), wall clock;
+``ratio_warm_cpu`` the same of this process's CPU seconds.
 
 ``bare_batched_s`` is the same lockstep loop with one batched ``act_batch`` per step, for reference only:
 a batched matrix product rounds differently from single-row ones, so its actions differ
@@ -339,6 +340,9 @@ def measure_case(
         "cold_cpu": _rounded(cold_cpu),
         "warm_cpu": _rounded(cpu),
         "ratio_warm": round(wall["total"] / bare_s, 4),
+        "ratio_warm_median": round(
+            statistics.median(run["total"] for run in warm_wall) / statistics.median(bare_wall), 4
+        ),
         "ratio_cold": round(cold_wall["total"] / bare_s, 4),
         "ratio_warm_cpu": round(cpu["total"] / bare_cpu_s, 4),
         "warm_over_bare": {name: round(v / bare_s, 4) for name, v in wall.items()},
@@ -377,7 +381,8 @@ def compare(
         "cases": results,
         "repeats": repeats,
         "order": "cold synbench checkpoint, then bare, synbench, synbench, bare, ... (ABBA)",
-        "ratio_is": "mean warm synbench checkpoint wall seconds / mean bare lockstep rollout wall seconds",
+        "ratio_is": "mean warm synbench checkpoint wall seconds / mean bare lockstep rollout wall seconds "
+        "(ratio_warm_median: of the medians, which one run disturbed by other work moves less)",
         "loadavg_1m_before_after": [round(load_before[0], 2), round(os.getloadavg()[0], 2)],
     }
 

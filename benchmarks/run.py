@@ -370,11 +370,11 @@ def bench_checkpoint_eval(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
     result = bench_checkpoint_eval.compare(
         repeats=sizes["repeats"], rollouts=sizes["rollouts"], steps=sizes["steps"], log=log
     )
-    ratios = {name: case["ratio_warm"] for name, case in result["cases"].items()}
+    ratios = {name: case["ratio_warm_median"] for name, case in result["cases"].items()}
     details = {
         **result,
-        "ratio_is": "the smallest over the cases of bare rollout seconds / warm evaluation seconds "
-        "(>= 1/1.5: the warm evaluation at most 1.5 × the bare rollouts)",
+        "ratio_is": "the smallest over the cases of bare rollout seconds / warm evaluation seconds, medians "
+        "of the runs (>= 1/1.5: the warm evaluation at most 1.5 × the bare rollouts)",
         "warm_over_bare": ratios,
     }
     return {"checkpoint_eval": entry(min(1.0 / r for r in ratios.values()), round(1 / 1.5, 4), details)}

@@ -129,4 +129,4 @@ def test_the_checkpoint_evaluation_benchmark_times_every_part_against_the_same_b
             assert parts["total"] == pytest.approx(sum(v for k, v in parts.items() if k != "total"), abs=1e-3)
         assert case["messages"] == 2  # the cold checkpoint and one warm one, each written to the store
     assert cases["arm3d-7dof"]["params"]["dof"] == 7
-    assert entry["ratio"] == pytest.approx(min(1 / c["ratio_warm"] for c in cases.values()), rel=1e-3)
+    assert entry["ratio"] == pytest.approx(min(1 / c["ratio_warm_median"] for c in cases.values()), rel=1e-3)
