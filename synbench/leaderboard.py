@@ -235,6 +235,24 @@ def adjust_study_families(tables: list[dict[str, Any]], studies: list[dict[str, 
     return {"method": STUDY_ADJUSTMENT, "families": families}
 
 
+def table_units(
+    definitions: tuple[RunMetricDefinition, ...], kind: str, measure: str = "energy"
+) -> dict[str, str]:
+    """Each run-level metric's unit on a table of performance kind ``kind`` (its ``unit_by_task``).
+
+    ``performance_energy`` is the kind's performance over ``measure``'s unit (a success rate per joule:
+    1/J; a distance per energy index: m/ctrl²), as :func:`with_energy_measure_unit` says it for distances.
+    """
+    units = {d.name: d.unit_for(kind) for d in definitions}
+    if PER_ENERGY in units and measure != "energy":
+        over = next((d.unit for d in definitions if d.name == measure), "")
+        numerator = str(units[PER_ENERGY]).split("/", 1)[0] or "1"
+        if over:
+            compound = any(c in over for c in "·/*")
+            units[PER_ENERGY] = f"{numerator}/({over})" if compound else f"{numerator}/{over}"
+    return units
+
+
 PER_ENERGY = "performance_energy"
 """The metric whose denominator is ``evaluation.energy_measure`` (docs/metrics.md §4)."""
 
@@ -304,6 +322,7 @@ def _table(
         for row in rows
     }
     kind = str(members[0].get("performance", "distance"))
+    measure = str((members[0].get("settings") or {}).get("energy_measure") or "energy")
     shown = [d.name for d in definitions if d.shown_for(kind)]
     extra = [d.name for d in definitions if not d.shown_for(kind)]
     return {
@@ -314,6 +333,7 @@ def _table(
         "columns": shown,
         "extra_columns": extra,
         "directions": {d.name: d.direction_for(kind) for d in definitions},
+        "units": table_units(definitions, kind, measure),
         "labels": {d.name: d.label_for(kind) for d in definitions},
         "rows": rows,
         "degenerate": degenerate,

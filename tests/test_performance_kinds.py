@@ -196,3 +196,19 @@ def test_every_bad_choice_is_refused_in_one_line_at_its_key(params, where, words
     assert exited.value.code == 2 and len(lines) == 1, lines
     assert lines[0].startswith(f"error: {path}: {where} ('gymnasium'): "), lines[0]
     assert words in lines[0] and lines[0].count("agent 'gymnasium'") == 0
+
+
+def test_a_leaderboard_gives_each_column_the_unit_of_its_tables_performance_kind():
+    from synbench_reports.tables import column_title
+
+    from synbench.leaderboard import table_units
+    from synbench.plugins import create_plugin_manager
+
+    definitions = create_plugin_manager(load_entrypoints=False).metric_table().run
+    success = table_units(definitions, "success")
+    assert success["performance"] == "" and success["performance_energy"] == "1/J"
+    assert table_units(definitions, "distance")["performance_energy"] == "m/J"
+    assert table_units(definitions, "success", "energy_index")["performance_energy"] == "1/ctrl²"
+    table = {"directions": {"performance_energy": "higher"}, "labels": {}, "units": success}
+    title = column_title(table, "performance_energy", {"performance_energy": "m/J"})
+    assert title == "performance_energy [1/J] ↑"  # the table's own unit, not the report-wide one

@@ -140,7 +140,8 @@ def _axis_label(report: Report, metric: str, label: str | None = None, run_level
     definitions = report["metrics"] if run_level else report.get("checkpoint_metrics", [])
     entry = next((m for m in definitions if m["name"] == metric), {})
     text = (table or {}).get("labels", {}).get(metric) or entry.get("label") or metric
-    unit = entry.get("unit") or (report["units"].get(metric, "") if run_level else "")
+    table_unit = (table or {}).get("units", {}).get(metric) if run_level else None
+    unit = table_unit or entry.get("unit") or (report["units"].get(metric, "") if run_level else "")
     status = metric_status(report, metric, label)
     mark = "" if status is None else f" {MARKS.get(status, '?')}"
     return _literal(f"{text} [{unit}]{mark}" if unit else f"{text} [—]{mark}")

@@ -46,7 +46,7 @@ def column_title(
     """
     arrow = {"higher": "↑", "lower": "↓"}.get(table["directions"].get(column), "")
     label = escape(str(table.get("labels", {}).get(column, column)))
-    unit = units.get(column, "")
+    unit = (table.get("units") or {}).get(column, units.get(column, ""))  # the table's task's unit first
     return f"{label}{f' [{escape(unit)}]' if unit else ''} {arrow}".rstrip() + mark(table, column)
 
 
