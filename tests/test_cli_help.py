@@ -49,3 +49,30 @@ def test_evaluate_suite_help_names_the_evaluation_table():
     """The bug this file guards against: ``[evaluation]`` was swallowed as rich markup."""
     result = CliRunner().invoke(app, ["evaluate", "--help"], env={"COLUMNS": "200", "TERMINAL_WIDTH": "200"})
     assert "Suite file: its [evaluation], metrics and agent entries." in _plain(result.output)
+
+
+PYTHON_TYPES = re.compile(
+    r"<(?:bool|str|int|float|path|file|dir|text|integer|datetime|uuid|choice|(?:int|float) range)>"
+    r"|list\[(?:str|int|float|path)\]|Usage: \S+(?: \S+)* \{[a-z_]+\}"
+)
+"""What typer shows where a parameter declares no metavar: Python type names, ``{argument}`` in usage."""
+
+
+@pytest.mark.parametrize("name", ["", *NAMES])
+def test_every_help_reads_like_a_clis_at_80_columns(name, monkeypatch):
+    import typer.rich_utils
+
+    monkeypatch.setattr(typer.rich_utils, "MAX_WIDTH", 80)  # typer reads TERMINAL_WIDTH once, at import
+    args = [name, "--help"] if name else ["--help"]
+    result = CliRunner().invoke(app, args, env={"COLUMNS": "80", "TERMINAL_WIDTH": "80"})
+    assert result.exit_code == 0, result.output
+    found = PYTHON_TYPES.findall(result.output)
+    assert not found, f"synbench {name} --help shows Python types {found}:\n{result.output}"
+    assert max(len(line) for line in result.output.splitlines()) <= 80
+    command = COMMAND.commands[name] if name else COMMAND
+    for param in command.params:
+        flag = getattr(param, "is_flag", False)
+        assert (param.metavar == "") == bool(flag), (name, param.name, param.metavar)  # no metavar on a flag
+    for param in command.params:
+        if not getattr(param, "opts", [""])[0].startswith("--"):  # an argument: its metavar in usage
+            assert param.metavar in result.output.split("Usage:", 1)[1].splitlines()[0]

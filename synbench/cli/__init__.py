@@ -14,10 +14,12 @@ from rich.console import Console
 from rich.text import Text
 
 from synbench import __version__
+from synbench.cli.help_text import Group
 from synbench.errors import SynbenchError
 
 app = typer.Typer(
     name="synbench",
+    cls=Group,
     help="Benchmark reinforcement-learning algorithms by motor synergy, performance and energy.",
     no_args_is_help=True,
     add_completion=False,

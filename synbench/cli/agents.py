@@ -9,6 +9,8 @@ from typing import Any
 import typer
 from rich.console import Console
 
+from synbench.cli.help_text import Command
+
 
 def describe_agents() -> list[dict[str, Any]]:
     """Every registered agent, described with its default parameters (JSON-ready)."""
@@ -81,4 +83,4 @@ def agents_command(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("agents")(agents_command)
+    app.command("agents", cls=Command)(agents_command)

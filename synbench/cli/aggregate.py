@@ -14,6 +14,8 @@ from pathlib import Path
 
 import typer
 
+from synbench.cli.help_text import Command
+
 FORMATS = ("rich", "json")
 
 
@@ -147,4 +149,4 @@ def _print(result: dict) -> None:
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("aggregate")(aggregate)
+    app.command("aggregate", cls=Command)(aggregate)

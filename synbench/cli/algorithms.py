@@ -15,6 +15,8 @@ import typer
 from rich.console import Console
 from rich.text import Text
 
+from synbench.cli.help_text import Command
+
 SCHEMA = "synbench.algorithms"
 SCHEMA_VERSION = 1
 
@@ -150,4 +152,4 @@ def algorithms_command(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("algorithms")(algorithms_command)
+    app.command("algorithms", cls=Command)(algorithms_command)

@@ -17,6 +17,7 @@ from rich.table import Table
 from rich.text import Text
 
 from synbench.cli.blocks import plain
+from synbench.cli.help_text import Command
 
 REGRESSION = 1
 FORMATS = ("rich", "json")
@@ -224,5 +225,5 @@ def validity_warnings(validity: dict[str, Any]) -> list[str]:
 
 def register(app: typer.Typer) -> None:
     """Add the commands to ``app``."""
-    app.command("baseline")(baseline)
-    app.command("check")(check)
+    app.command("baseline", cls=Command)(baseline)
+    app.command("check", cls=Command)(check)

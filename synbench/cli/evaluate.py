@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 
 from synbench.cell_runner import CellOutcome
+from synbench.cli.help_text import Command
 from synbench.cli.run import _workers_option
 from synbench.executors import AUTO
 from synbench.runner import Progress as RunProgress
@@ -105,4 +106,4 @@ def evaluate(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("evaluate")(evaluate)
+    app.command("evaluate", cls=Command)(evaluate)

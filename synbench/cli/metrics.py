@@ -13,6 +13,8 @@ from typing import Any
 import typer
 from rich.console import Console
 
+from synbench.cli.help_text import Command
+
 SCHEMA = "synbench.metrics"
 SCHEMA_VERSION = 1
 
@@ -132,4 +134,4 @@ def metrics_command(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("metrics")(metrics_command)
+    app.command("metrics", cls=Command)(metrics_command)

@@ -13,6 +13,8 @@ from typing import Any
 
 import typer
 
+from synbench.cli.help_text import Command
+
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
 
@@ -82,4 +84,4 @@ def plot(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("plot")(plot)
+    app.command("plot", cls=Command)(plot)

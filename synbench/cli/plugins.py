@@ -10,6 +10,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from synbench.cli.help_text import Command
+
 if TYPE_CHECKING:  # pragma: no cover
     from synbench.plugins import Plugins
 
@@ -49,4 +51,4 @@ def warn_broken_plugins(plugins: Plugins) -> None:
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("plugins")(plugins_command)
+    app.command("plugins", cls=Command)(plugins_command)

@@ -7,6 +7,8 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
+from synbench.cli.help_text import Command
+
 
 def render(
     results: Path = typer.Argument(..., help="Results directory (the --out of synbench run)."),
@@ -50,4 +52,4 @@ def render(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("render")(render)
+    app.command("render", cls=Command)(render)

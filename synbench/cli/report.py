@@ -9,6 +9,8 @@ from typing import Any, TextIO
 
 import typer
 
+from synbench.cli.help_text import Command
+
 
 def render_report(
     out: Path,
@@ -162,4 +164,4 @@ def report(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("report")(report)
+    app.command("report", cls=Command)(report)

@@ -23,6 +23,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from synbench.cli.blocks import plain
+from synbench.cli.help_text import Command
 from synbench.cli.run import _workers_option
 from synbench.executors import AUTO
 
@@ -253,4 +254,4 @@ def _table(rows: list[dict], names: list[str]) -> Table:
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("robustness")(robustness)
+    app.command("robustness", cls=Command)(robustness)

@@ -13,6 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.text import Text
 
 from synbench.cell_runner import CellOutcome
+from synbench.cli.help_text import Command
 from synbench.errors import SynbenchError
 from synbench.executors import AUTO
 from synbench.planning import Plan, Resources, decide_resources, plan_run
@@ -304,4 +305,4 @@ def keep_validity(out: Path) -> None:
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("run")(run)
+    app.command("run", cls=Command)(run)

@@ -14,6 +14,8 @@ from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
+from synbench.cli.help_text import Command
+
 
 def signals_command(
     as_json: bool = typer.Option(False, "--json", help="Print JSON instead of a table."),
@@ -43,4 +45,4 @@ def signals_command(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("signals")(signals_command)
+    app.command("signals", cls=Command)(signals_command)

@@ -8,6 +8,8 @@ from typing import Any
 import typer
 from rich.console import Console
 
+from synbench.cli.help_text import Command
+
 
 def _budget(cells: list, default_steps: int, default_points: int) -> str:
     """``"N steps, K checkpoints"``, then each other budget with the agents whose entries use it."""
@@ -80,7 +82,7 @@ def validate(
 
 def register(app: typer.Typer) -> None:
     """Add the command to ``app``."""
-    app.command("validate")(validate)
+    app.command("validate", cls=Command)(validate)
 
 
 def _variability_notes(cells: list, suite_wide: Any) -> list[str]:
