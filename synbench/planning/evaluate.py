@@ -21,7 +21,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from synbench.cell import Cell, Schedule, cell_id, evaluation_payload, id_hyperparameters
+from synbench.cell import Cell, Schedule, cell_id, evaluation_payload, id_hyperparameters, id_parameters
 from synbench.cells import check_configuration, configure_agent
 from synbench.errors import SynbenchError
 from synbench.model_files import load_checked, sha256_of
@@ -224,9 +224,9 @@ def _cell(
     else:
         evaluated["checkpoints"] = checkpoints
     assert c.seed is not None
-    payload = evaluation_payload(
+    payload = evaluation_payload(  # hashed as synbench run's cells hash them (synbench.cells)
         c.agent,
-        params,
+        id_parameters(agent, params),
         c.algorithm,
         id_hyperparameters(algorithm, c.hyperparameters),
         c.seed,
@@ -250,6 +250,7 @@ def _cell(
         keep_models="none",
         episode_steps=episode_steps,
         evaluated=evaluated,
+        posture_joints=tuple(info.joint_names.index(name) for name in info.posture_joints),
         # not part of the id: the same cells as before
         sweep=_kept_sweep(c.run.sweep, params, c.algorithm, dict(c.hyperparameters)),
     )
