@@ -46,6 +46,7 @@ from synbench.capabilities import (
     require,
 )
 from synbench.checkpoint_context import CheckpointContext
+from synbench.deprecation import warn_deprecated
 from synbench.errors import (
     DependencyNotInstalled,
     InvalidParameterError,
@@ -144,4 +145,5 @@ __all__ = [
     "require",
     "resolve_hyperparameters",
     "resolve_parameters",
+    "warn_deprecated",
 ]

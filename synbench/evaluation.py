@@ -6,7 +6,10 @@
 
 from __future__ import annotations
 
+from synbench.deprecation import warn_deprecated
 from synbench.planning.evaluate import EvaluateOptions, parse_settings, plan_evaluation
 from synbench.planning.evaluate_inputs import GYMNASIUM_AGENT, SET_PREFIXES
+
+warn_deprecated("synbench.evaluation is deprecated: import from synbench.planning", "0.2", stacklevel=2)
 
 __all__ = ["GYMNASIUM_AGENT", "SET_PREFIXES", "EvaluateOptions", "parse_settings", "plan_evaluation"]

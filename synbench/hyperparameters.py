@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from synbench.api import ParameterSpec, resolve_parameters
+from synbench.deprecation import warn_deprecated
 from synbench.parameter_kinds import (
     KINDS,
     TypeCheck,
@@ -83,12 +83,12 @@ class Hyperparameter:
     convert: Checker
 
     def __post_init__(self) -> None:
-        warnings.warn(
+        warn_deprecated(
             "synbench.hyperparameters.Hyperparameter is deprecated: describe a hyperparameter with "
             "synbench.hyperparameter(name, default, kind, description, **limits), which returns a "
             "ParameterSpec with its type check",
-            DeprecationWarning,
-            stacklevel=3,
+            "0.3",
+            stacklevel=4,
         )
 
     def as_spec(self) -> ParameterSpec:

@@ -55,13 +55,12 @@ class ParameterSpec:
     @property
     def spec(self) -> ParameterSpec:
         """Deprecated: this spec itself (``hyperparameter(...)`` used to return an object holding it)."""
-        import warnings
+        from synbench.deprecation import warn_deprecated
 
-        warnings.warn(
-            "synbench.hyperparameters.hyperparameter(...) now returns the ParameterSpec itself; use it "
-            "directly instead of its .spec",
-            DeprecationWarning,
-            stacklevel=2,
+        warn_deprecated(
+            "ParameterSpec.spec is deprecated: synbench.hyperparameters.hyperparameter(...) now returns "
+            "the ParameterSpec itself; use it directly instead of its .spec",
+            "0.3",
         )
         return self
 

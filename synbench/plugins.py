@@ -20,7 +20,6 @@ import importlib
 import os
 import traceback
 import types
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -31,6 +30,7 @@ import pluggy
 
 from synbench import hookspecs
 from synbench.api import Agent, Algorithm, Executor, LegacyMetric, Metric, Reporter
+from synbench.deprecation import warn_deprecated
 from synbench.errors import PluginError
 from synbench.registry import Registry
 
@@ -268,12 +268,11 @@ def warn_if_legacy(metric: Any, plugin: str) -> None:
     """Warn (``DeprecationWarning``) that a metric registered by ``plugin`` has only the old ``compute``."""
     if callable(getattr(metric, "measure", None)):
         return
-    warnings.warn(
+    warn_deprecated(
         f"plugin '{plugin}': metric '{getattr(metric, 'name', metric)}' defines compute(batch, agent, "
-        "settings), which is deprecated and stops working in synbench 0.3: define measure(context) "
-        'instead (context.batch, context.agent, context.settings; docs/plugins.md, "Metric")',
-        DeprecationWarning,
-        stacklevel=2,
+        "settings), which is deprecated: define measure(context) instead (context.batch, "
+        'context.agent, context.settings; docs/plugins.md, "Metric")',
+        "0.3",
     )
 
 

@@ -35,7 +35,6 @@ applies k, A and B as given.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
@@ -54,6 +53,7 @@ from synbench import (
     TrainContext,
     hyperparameter,
     require,
+    warn_deprecated,
 )
 
 # ==================================================================================================
@@ -105,13 +105,12 @@ def _legacy_capabilities(env: Any) -> tuple[TrackedPoint, TaskJacobian, Actuated
         return None
     import mujoco
 
-    warnings.warn(
+    warn_deprecated(
         f"env {type(plant).__name__} exposes the pd controller's old attributes "
         f"({', '.join(_LEGACY_ATTRIBUTES)}); offer synbench.TrackedPoint, synbench.TaskJacobian and "
-        "synbench.ActuatedJoints from synbench_capabilities() instead (docs/plugins.md#capabilities); the "
-        "attributes stop working in synbench 0.3",
-        DeprecationWarning,
-        stacklevel=3,
+        "synbench.ActuatedJoints from synbench_capabilities() instead (docs/plugins.md#capabilities)",
+        "0.3",
+        stacklevel=4,
     )
     model, data, site = plant.model, plant.data, plant.tracked_site_id
     qpos_index, dof_index = np.asarray(plant.actuated_qpos_index), np.asarray(plant.actuated_dof_index)

@@ -11,16 +11,15 @@ functions, so ``isinstance`` checks and monkeypatching keep working); importing 
 
 from __future__ import annotations
 
-import warnings
-
 from synbench_sb3.sbx import SACAlgorithm, TD3Algorithm, register_algorithms
 
+from synbench import warn_deprecated
 from synbench_sbx import algorithms, hyperparameters, threads
 
-warnings.warn(
+warn_deprecated(
     "synbench_sbx is deprecated: the SBX plugin is synbench_sb3.sbx (entry point 'sbx', unchanged); "
     "import from synbench_sb3.sbx",
-    DeprecationWarning,
+    "0.2",
     stacklevel=2,
 )
 

@@ -21,6 +21,7 @@ from synbench.api import (
 )
 from synbench.capabilities import capabilities_of
 from synbench.cells import episode_limit
+from synbench.deprecation import warn_deprecated
 from synbench.errors import InvalidParameterError
 from synbench.signals import BY_NAME
 
@@ -261,11 +262,11 @@ def _check_capabilities(
         caps.get(k) for k in (TrackedPoint, TaskJacobian, ActuatedJoints, MujocoModel)
     )
     if info.tracked_site is not None and tracked is None:  # a synbench 0.1 agent: pd still drives it
-        warnings.warn(
+        warn_deprecated(
             f"{owner}: AgentInfo.tracked_site is {info.tracked_site!r} but the env offers no TrackedPoint; "
-            "offer the capabilities (docs/plugins.md#trackedpoint): the old attributes stop working in 0.3",
-            DeprecationWarning,
-            stacklevel=3,
+            "offer the capabilities (docs/plugins.md#trackedpoint) instead of the old attributes",
+            "0.3",
+            stacklevel=4,
         )
     assert task is None or actuated is not None, (
         f"{owner}: TaskJacobian is checked with ActuatedJoints, not offered"
