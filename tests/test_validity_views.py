@@ -181,3 +181,27 @@ def test_a_real_store_keeps_its_verdicts_and_every_format_shows_them(tmp_path):
     blocks = {b["metric"]: b for b in json.loads(tidy.stdout)["aggregates"]}
     assert blocks["spatial_sa"]["validity"]["status"] in ("pass", "fail", "not assessed")
     assert blocks["performance"]["validity"] is None
+
+
+@pytest.mark.slow  # two judgements at the arms' shape (seconds each): the slow set
+def test_a_run_at_the_arms_shape_is_judged_as_docs_controls_md_shows(monkeypatch):
+    """The store's path (cases, settings, rounding) and docs/controls.md's table give one verdict."""
+    from synbench import controls, validity
+    from synbench.plugins import load_plugins
+
+    monkeypatch.setattr(report_validity, "_MEMO", {})
+    metrics = [m for m in load_plugins().metrics.in_registration_order() if getattr(m, "synergy", None)]
+    cell = _cell("Arm3D-7dof", [0.15] * 3, [400] * 3)
+    for checkpoint in cell["checkpoints"]:
+        checkpoint["metrics"]["saturation"] = 0.0
+    table = {"checkpoint": [{"name": m.name, "synergy": m.synergy.as_dict()} for m in metrics]}
+    (entry,) = store_validity([cell], table, None, metrics)
+    assert entry["shape"] == {**controls.ARM_SHAPE.__dict__}
+    motor = next(p for p in controls.PROTOCOLS if p.name == "motor-0.02")
+    rows = validity.validity_table(metrics, protocols=[motor], variants=("reference",))
+    docs = {r["metric"]: r for r in rows}
+    for name, verdict in entry["verdicts"].items():
+        shown = docs["sa:reference" if name == "sa" else name]
+        assert (verdict["status"], verdict["reasons"], verdict["families"]) == (
+            shown["status"], shown["reasons"], shown["families"]
+        ), name
