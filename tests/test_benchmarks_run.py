@@ -53,7 +53,11 @@ def test_report_structure_with_stubbed_heavy_entries(run):
     assert set(report["results"]) == {"r2_curve", "sb3_overhead", "workers", "ray"}
     for entry in report["results"].values():
         check_entry(entry)
-    assert report["results"]["workers"]["met"] is False and report["not_met"] == ["workers"]
+    # r2_curve is real: whether its ratio meets its minimum depends on the machine, so only the stubbed
+    # entries' verdicts are asserted; check_entry above holds r2_curve's met to its own ratio
+    assert report["results"]["workers"]["met"] is False and "workers" in report["not_met"]
+    assert report["results"]["sb3_overhead"]["met"] is True and "sb3_overhead" not in report["not_met"]
+    assert report["not_met"] == [n for n in ("r2_curve", "workers") if report["results"][n]["met"] is False]
     assert report["skipped"] == ["ray"] and "no such thing" in report["results"]["ray"]["skipped"]
     assert report["results"]["ray"]["expected"] == ">= 0.9"
     machine = report["machine"]
