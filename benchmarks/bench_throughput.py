@@ -16,7 +16,7 @@ rollouts of the SAC policy just trained, the synergy analysis, every metric and 
 checkpoint), timed; ``eval_s_per_rollout_step`` is those seconds over rollouts × steps.
 
     .venv/bin/python benchmarks/bench_throughput.py [--algorithms sac td3 ppo sb3-ppo sbx-sac sbx-td3]
-        [--agents halfcheetah fullcheetah arm2d arm3d ant] [--output throughput.json]
+        [--agents halfcheetah fullcheetah arm2d arm3d ant] [--output synbench/planning/throughput.json]
 """
 
 from __future__ import annotations
@@ -135,7 +135,10 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
+    from synbench.planning.cost import calibration_seconds
+
     load_before = os.getloadavg()
+    calibration_before = calibration_seconds()
     started = time.perf_counter()
     results: dict[str, dict[str, Any]] = {}
     for name in args.algorithms:
@@ -161,6 +164,11 @@ def main() -> None:
         },
         "settings": {k: v for k, v in vars(args).items() if k != "output"} | {"output": str(args.output)},
         "seconds": round(time.perf_counter() - started, 1),
+        "calibration": {  # synbench.planning.cost.machine_speed divides this by the user's machine's
+            "seconds_per_product": (calibration_before + calibration_seconds()) / 2,
+            "workload": "one 256x256 float32 matrix product on one BLAS thread, best of 5 x 40, "
+            "measured before and after the rates (mean of the two)",
+        },
         "throughput": results,
     }
     text = json.dumps(report, indent=2)

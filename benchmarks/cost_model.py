@@ -13,7 +13,7 @@ off-policy random warm-up (``learning_starts``) is counted at the training rate 
 and a cell's start-up (a spawned worker's imports, a few seconds) is left out; that start-up dominates the
 smoke profiles, so their figures are a floor.
 
-    .venv/bin/python benchmarks/cost_model.py [--throughput benchmarks/throughput.json] [--json]
+    .venv/bin/python benchmarks/cost_model.py [--throughput synbench/planning/throughput.json] [--json]
 """
 
 from __future__ import annotations
@@ -21,11 +21,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from synbench import SynbenchError
 from synbench.cells import expand_cells
+from synbench.planning.cost import RATES_FILE, cell_seconds
 from synbench.plugins import create_plugin_manager
 from synbench.suite import load_suite
 
@@ -34,36 +36,20 @@ PROFILES = ("paper", "quick", "smoke")
 SBX = {"sac": "sbx-sac", "td3": "sbx-td3"}
 
 
-def rate(throughput: dict[str, Any], algorithm: str, agent: str) -> float | None:
-    row = throughput.get(algorithm, {}).get(agent, {})
-    return row.get("steps_per_s")
-
-
-def eval_cost(throughput: dict[str, Any], agent: str) -> float | None:
-    """Seconds per rollout step of a checkpoint evaluation of ``agent`` (measured with the SAC policy).
-
-    ``None`` where ``agent`` was not measured (the ``gymnasium`` agent: its envs are not synbench's).
-    """
-    row = throughput.get("sac", {}).get(agent, {}).get("evaluation") or {}
-    return row.get("eval_s_per_rollout_step")
-
-
 def suite_cost(cells: list[Any], throughput: dict[str, Any], swap: dict[str, str]) -> dict[str, Any] | None:
-    """Training and evaluation seconds of ``cells``; ``None`` when an algorithm or agent was not measured."""
+    """Training and evaluation seconds of ``cells``; ``None`` when an algorithm or agent was not measured.
+
+    The per-cell model is ``synbench.planning.cost.cell_seconds`` (what ``synbench run`` prints), on the
+    rates' own machine (speed 1).
+    """
+    rates = {"throughput": throughput}
     train = evaluation = 0.0
     for cell in cells:
-        algorithm = swap.get(cell.algorithm, cell.algorithm)
-        if cell.schedule.total_steps:
-            sps = rate(throughput, algorithm, cell.agent)
-            if sps is None:
-                return None
-            train += cell.schedule.total_steps / sps
-        checkpoints = len(cell.schedule.checkpoints)
-        rollout_steps = checkpoints * cell.settings.rollouts * cell.settings.steps
-        seconds_per_step = eval_cost(throughput, cell.agent)
-        if seconds_per_step is None:
+        seconds = cell_seconds(replace(cell, algorithm=swap.get(cell.algorithm, cell.algorithm)), rates)
+        if seconds is None:
             return None
-        evaluation += rollout_steps * seconds_per_step
+        train += seconds[0]
+        evaluation += seconds[1]
     return {"train_s": train, "eval_s": evaluation, "core_hours": (train + evaluation) / 3600}
 
 
@@ -119,7 +105,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--throughput", type=Path, default=ROOT / "benchmarks" / "throughput.json")
+    parser.add_argument("--throughput", type=Path, default=RATES_FILE)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a Markdown table")
     args = parser.parse_args()
     measured = json.loads(args.throughput.read_text())

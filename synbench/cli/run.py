@@ -6,6 +6,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.console import Console
@@ -19,6 +20,9 @@ from synbench.executors import AUTO
 from synbench.planning import Plan, Resources, decide_resources, plan_run
 from synbench.runner import KEEP_MODELS, execute
 from synbench.runner import Progress as RunProgress
+
+if TYPE_CHECKING:  # pragma: no cover
+    from synbench.plugins import Plugins
 
 LOG_INTERVAL_SECONDS = 30.0
 """Plain progress lines (stderr not a terminal): at most one checkpoint line per cell per this many
@@ -178,10 +182,14 @@ def run(
     ),
     report_format: str = typer.Option("rich", "--format", help="Leaderboard format at the end."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no leaderboard."),
+    yes: bool = typer.Option(
+        False, "--yes", "-y", help="Start even when the run is predicted to take more than 2 hours."
+    ),
 ) -> None:
     """Train every cell of SUITE, evaluate each checkpoint, store the results and print the leaderboard.
 
-    Re-running the same command skips finished cells and redoes unfinished ones.
+    Re-running the same command skips finished cells and redoes unfinished ones. The plan line gives the
+    predicted core-hours and wall time on this machine; a run predicted above 2 hours asks first (--yes).
     """
     from synbench.cli.plugins import warn_broken_plugins
     from synbench.plugins import load_plugins
@@ -203,6 +211,7 @@ def run(
     resources = decide_resources(plan.to_run, plugins, workers, threads)
     console = Console(stderr=True, quiet=quiet)
     print_plan(console, plan, resources)
+    _confirm_cost(console, plan, resources, plugins, suite, algo, seeds, only, profile, yes)
 
     def go(on_progress: Callable[[RunProgress], None]) -> list[CellOutcome]:
         return execute(
@@ -216,6 +225,39 @@ def run(
         )
 
     run_with_progress(plan, go, console, quiet, report_format, what="training")
+
+
+def _confirm_cost(
+    console: Console,
+    plan: Plan,
+    resources: Resources,
+    plugins: Plugins,
+    suite: Path,
+    algo: list[str] | None,
+    seeds: int | None,
+    only: list[str] | None,
+    profile: str | None,
+    yes: bool,
+) -> None:
+    """Print the plan's predicted cost; above the threshold, go on only with --yes or the user's word."""
+    from synbench.cli.plan_cost import confirm_cost, is_interactive, print_cost, profile_costs
+    from synbench.planning.cost import CONFIRM_ABOVE_HOURS
+
+    cost = print_cost(console, plan, resources)
+    if yes or cost.wall_hours <= CONFIRM_ABOVE_HOURS:
+        return
+    cheaper = profile_costs(
+        suite,
+        plugins,
+        algorithms=algo or None,
+        seeds=seeds,
+        only=only or None,
+        workers=resources.workers,
+        cores=resources.cores,
+        speed=cost.speed,
+    )
+    chosen = plan.suite.profile if profile is None else profile
+    confirm_cost(cost, yes=yes, interactive=is_interactive(console), cheaper=cheaper, profile=chosen)
 
 
 def print_plan(console: Console, plan: Plan, resources: Resources) -> None:

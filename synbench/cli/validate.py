@@ -46,9 +46,14 @@ def validate(
         None, "--only", metavar="KEY=V1,V2", help="List the cells `synbench run --only ...` would run."
     ),
 ) -> None:
-    """Validate SUITE and every profile in it: keys, types, agent/algorithm names and parameters."""
+    """Validate SUITE and every profile in it: keys, types, agent/algorithm names and parameters.
+
+    Each profile's line is followed by its predicted cost on this machine with --workers auto.
+    """
     from synbench.cells import expand_cells, variability_setting
     from synbench.cli.plugins import warn_broken_plugins
+    from synbench.executors import available_cores
+    from synbench.planning.cost import machine_speed
     from synbench.plugins import load_plugins
     from synbench.selection import select_cells
     from synbench.suite import load_suite
@@ -57,6 +62,8 @@ def validate(
     warn_broken_plugins(plugins)
     base = load_suite(suite)
     console = Console()
+    cores = available_cores()
+    speed = machine_speed()
     for name in profile or [None, *base.profiles]:
         resolved = load_suite(suite, name)
         cells = expand_cells(resolved, plugins)
@@ -66,6 +73,7 @@ def validate(
             highlight=False,
             markup=False,
         )
+        _print_cost(console, cells, cores, speed)
         for note in _episode_notes(cells, resolved.evaluation.steps):
             console.print(f"  note: {note}", highlight=False, markup=False, soft_wrap=True)
         for note in _variability_notes(cells, variability_setting(resolved.evaluation)):
@@ -78,6 +86,18 @@ def validate(
             for cell in chosen:
                 steps = f"{cell.schedule.total_steps} steps" if cell.schedule.total_steps else "no training"
                 console.print(f"    {cell.id}  ({steps})", highlight=False, markup=False)
+            _print_cost(console, chosen, cores, speed, what="the slice's ")
+
+
+def _print_cost(
+    console: Console, cells: list, cores: int, speed: float, indent: str = "  ", what: str = ""
+) -> None:
+    """The predicted cost of ``cells`` with ``--workers auto`` (:mod:`synbench.planning.cost`)."""
+    from synbench.planning.cost import predict_cost
+
+    if cells:
+        line = predict_cost(cells, min(cores, len(cells)), cores, speed=speed).text()
+        console.print(f"{indent}{what}{line}", highlight=False, markup=False, soft_wrap=True)
 
 
 def register(app: typer.Typer) -> None:
