@@ -127,6 +127,36 @@ def run_cli(
     )
 
 
+def invoke_cli(*args: str, columns: int = 200) -> subprocess.CompletedProcess[str]:
+    """``synbench ARGS`` in this process (``synbench.cli.main``), its output captured: what :func:`run_cli`
+    returns, without a fresh interpreter's second or two of imports.
+
+    For commands that run no cells in worker processes and need no other ``PYTHONPATH`` (``report``,
+    ``check``, ``baseline``, ``validate``); tests of a fresh process's exit status and stderr keep
+    :func:`run_cli`.
+    """
+    import contextlib
+    import io
+
+    from synbench.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    code = 0
+    previous = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = str(columns)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            main(list(args))
+    except SystemExit as exit_info:
+        code = exit_info.code if isinstance(exit_info.code, int) else 1
+    finally:
+        if previous is None:
+            os.environ.pop("COLUMNS", None)
+        else:
+            os.environ["COLUMNS"] = previous
+    return subprocess.CompletedProcess(["synbench", *args], code, out.getvalue(), err.getvalue())
+
+
 # --------------------------------------------------------------------------------------------------
 # pytest-xdist
 # --------------------------------------------------------------------------------------------------

@@ -20,6 +20,8 @@ from conftest import REPO, make_plugin_dist, run_cli
 
 from synbench.testing import check_agent
 
+pytestmark = pytest.mark.xdist_group("agent_example")  # one worker builds the module's fixtures once
+
 PAGE = (REPO / "docs" / "plugins.md").read_text(encoding="utf-8")
 
 
@@ -86,7 +88,7 @@ def test_the_gains_fit_the_weak_actuators_as_the_page_states(example):
     assert (round(raw_error, 3), round(raw_work), round(100 * raw_saturated)) == (0.050, 129, 96)
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_example_suite_runs_pd_and_sac_and_renders(site, tmp_path):
     suite = tmp_path / "planar-arm.toml"
     suite.write_text(SUITE, encoding="utf-8")

@@ -107,7 +107,7 @@ def test_a_report_is_aggregated_per_task_with_directions_and_missing_runs_counte
     assert aggregate_report(_report(), ("nope",), reps=100)["unknown"] == ["nope"]
 
 
-@pytest.mark.slow  # slow set (CI's second step): the shared store's run keeps the default run under 4 min
+@pytest.mark.slow  # slow set (CI's second step): the shared store's run keeps the default run under 3 min
 @pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
 def test_synbench_aggregate_prints_the_aggregates_of_a_store(arm_pd_smoke_store):
     out = arm_pd_smoke_store
@@ -148,7 +148,7 @@ def test_the_iqm_is_scipys_trimmed_mean_at_every_size(n):
     )
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 @pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
 def test_synbench_plot_writes_the_aggregate_figures_of_a_two_algorithm_store(arm_pd_smoke_store, tmp_path):
     shown = run_cli("plot", str(arm_pd_smoke_store), "--out", str(tmp_path / "figures"))

@@ -26,7 +26,7 @@ BY_KIND = {
 }
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_sac_runs_on_every_agent_and_every_metric_is_finite(tmp_path):
     result = run_cli("run", str(SUITE), "--out", str(tmp_path / "out"), "--format", "json")
     assert result.returncode == 0, result.stderr

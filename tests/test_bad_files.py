@@ -20,7 +20,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from conftest import FAKE_PLUGIN, REPO, make_plugin_dist, run_cli
+from conftest import FAKE_PLUGIN, REPO, invoke_cli, make_plugin_dist, run_cli
+
+pytestmark = pytest.mark.xdist_group("bad_files")  # one worker builds the module's fixtures once
 
 FAKE_SUITE = REPO / "tests" / "suites" / "fake.toml"
 PAGE = 4096
@@ -507,7 +509,9 @@ def test_a_full_disk_while_recording_the_run_is_one_line(plugins_on_path, tmp_pa
         pytest.param(("html",), id="html", marks=pytest.mark.slow),
     ],
 )
-def test_a_read_only_store_is_reported_and_left_byte_identical(finished_store, site, tmp_path, formats):
+def test_a_read_only_store_is_reported_and_left_byte_identical(
+    finished_store, plugins_on_path, tmp_path, formats
+):
     store = tmp_path / "store"
     shutil.copytree(finished_store, store)
     before = hashes(store)
@@ -515,7 +519,7 @@ def test_a_read_only_store_is_reported_and_left_byte_identical(finished_store, s
         path.chmod(0o555 if path.is_dir() else 0o444)
     try:
         for fmt in formats:
-            result = run_cli("report", str(store), "--format", fmt, pythonpath=site)
+            result = invoke_cli("report", str(store), "--format", fmt)
             assert result.returncode == 0, result.stderr
             if fmt == "json":
                 assert json.loads(result.stdout)["cells"]
@@ -642,22 +646,20 @@ def test_a_run_writes_its_files_with_the_umask(site, tmp_path):
         ("x.txt", "rich", lambda t: "─" in t or "━" in t),
     ],
 )
-def test_report_output_takes_its_format_from_the_suffix(name, fmt, check, finished_store, site, tmp_path):
+def test_report_output_takes_its_format_from_the_suffix(
+    name, fmt, check, finished_store, plugins_on_path, tmp_path
+):
     target = tmp_path / name
-    result = run_cli("report", str(finished_store), "--output", str(target), pythonpath=site)
+    result = invoke_cli("report", str(finished_store), "--output", str(target))
     assert result.returncode == 0, result.stderr
     assert result.stderr.strip() == f"wrote {fmt} report to {target}"
     assert check(target.read_text(encoding="utf-8"))
 
 
-def test_a_matching_format_and_an_unknown_suffix_are_accepted(finished_store, site, tmp_path):
-    result = run_cli(
-        "report", str(finished_store), "-o", str(tmp_path / "r.csv"), "-f", "csv-studies", pythonpath=site
-    )
+def test_a_matching_format_and_an_unknown_suffix_are_accepted(finished_store, plugins_on_path, tmp_path):
+    result = invoke_cli("report", str(finished_store), "-o", str(tmp_path / "r.csv"), "-f", "csv-studies")
     assert result.returncode == 0 and result.stderr.strip().startswith("wrote csv-studies report to")
-    result = run_cli(
-        "report", str(finished_store), "-o", str(tmp_path / "r.out"), "-f", "md", pythonpath=site
-    )
+    result = invoke_cli("report", str(finished_store), "-o", str(tmp_path / "r.out"), "-f", "md")
     assert result.returncode == 0 and (tmp_path / "r.out").read_text().lstrip().startswith("#")
 
 

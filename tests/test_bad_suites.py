@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from conftest import FAKE_PLUGIN, make_plugin_dist, run_cli
 
+pytestmark = pytest.mark.xdist_group("bad_suites")  # one worker builds the module's fixtures once
+
 AGENT = '[[agents]]\nname = "fake"\nlabel = "F3"\n'
 ALGO = "[algorithms.fake-algo]\n"
 TRAINING = "[training]\nsteps = 300\ncheckpoints = 3\n"

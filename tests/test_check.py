@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from conftest import REPO, run_cli
+from conftest import REPO, invoke_cli, run_cli
 
 from synbench.baseline import declared_tolerances, fingerprint, load_baseline
 from synbench.baseline_check import compare_metric
@@ -40,7 +40,7 @@ def tiny(tmp_path_factory) -> dict[str, Path]:
     result = run_cli("run", TINY, "--out", str(out), "--workers", "1", "--quiet")
     assert result.returncode == 0, result.stderr
     baseline = root / "baseline.json"
-    made = run_cli("baseline", str(out), "--output", str(baseline))
+    made = invoke_cli("baseline", str(out), "--output", str(baseline))
     assert made.returncode == 0, made.stderr
     return {"root": root, "out": out, "baseline": baseline}
 
@@ -60,7 +60,7 @@ def edit_store(out: Path, *statements: str) -> None:
 
 
 def check_json(out: Path, baseline: Path, *extra: str) -> tuple[int, dict]:
-    result = run_cli("check", str(out), "--baseline", str(baseline), "--format", "json", *extra)
+    result = invoke_cli("check", str(out), "--baseline", str(baseline), "--format", "json", *extra)
     assert "Traceback" not in result.stderr, result.stderr
     return result.returncode, json.loads(result.stdout) if result.stdout.strip() else {}
 
@@ -96,10 +96,10 @@ def test_the_baseline_freezes_values_summaries_units_directions_and_a_fingerprin
 def test_baseline_refuses_an_unfinished_run_unless_allowed(tiny, tmp_path):
     out = copy_store(tiny["out"], tmp_path / "unfinished")
     edit_store(out, "UPDATE cells SET status = 'running'")
-    refused = run_cli("baseline", str(out), "--output", str(tmp_path / "b.json"))
+    refused = invoke_cli("baseline", str(out), "--output", str(tmp_path / "b.json"))
     assert refused.returncode == 2 and "--allow-unfinished" in refused.stderr
     assert "Traceback" not in refused.stderr
-    allowed = run_cli("baseline", str(out), "--allow-unfinished")
+    allowed = invoke_cli("baseline", str(out), "--allow-unfinished")
     assert allowed.returncode == 0, allowed.stderr
     assert json.loads(allowed.stdout)["unfinished"] == json.loads(allowed.stdout)["cells"]
 
@@ -109,7 +109,7 @@ def test_baseline_refuses_an_unfinished_run_unless_allowed(tiny, tmp_path):
 # --------------------------------------------------------------------------------------------------
 def test_a_run_passes_against_its_own_baseline(tiny, tmp_path):
     junit = tmp_path / "junit.xml"
-    result = run_cli("check", str(tiny["out"]), "--baseline", str(tiny["baseline"]), "--junit", str(junit))
+    result = invoke_cli("check", str(tiny["out"]), "--baseline", str(tiny["baseline"]), "--junit", str(junit))
     assert result.returncode == 0, result.stdout + result.stderr
     assert "0 regressions" in result.stdout
     suite = ET.parse(junit).getroot().find("testsuite")
@@ -122,7 +122,7 @@ def test_a_worsened_metric_is_a_regression_named_in_every_output(tiny, tmp_path)
     out = copy_store(tiny["out"], tmp_path / "worse")
     edit_store(out, *WORSE)
     junit = tmp_path / "junit.xml"
-    result = run_cli("check", str(out), "--baseline", str(tiny["baseline"]), "--junit", str(junit))
+    result = invoke_cli("check", str(out), "--baseline", str(tiny["baseline"]), "--junit", str(junit))
     assert result.returncode == 1, result.stdout + result.stderr
     assert "sea" in result.stdout and "performance" in result.stdout and "regression" in result.stdout
     code, report = check_json(out, tiny["baseline"])
@@ -141,7 +141,7 @@ def test_user_strings_are_printed_as_text_not_markup(tiny, tmp_path):
     data["groups"][0]["agent"] = "[bold red]HC[/]"
     baseline = tmp_path / "markup.json"
     baseline.write_text(json.dumps(data))
-    result = run_cli("check", str(out), "--baseline", str(baseline))
+    result = invoke_cli("check", str(out), "--baseline", str(baseline))
     assert result.returncode == 1, result.stderr
     assert "[bold red]HC[/] / sac / sea" in result.stdout
 
@@ -413,7 +413,7 @@ def test_a_metric_declares_its_own_default_tolerance():
 # --------------------------------------------------------------------------------------------------
 # Determinism and the project's own gate
 # --------------------------------------------------------------------------------------------------
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_same_suite_and_seed_give_bit_identical_metrics_on_this_machine(tiny, tmp_path):
     again = tmp_path / "again"
     result = run_cli("run", TINY, "--out", str(again), "--workers", "1", "--quiet")
@@ -460,6 +460,7 @@ SITECUSTOMIZE = """
 """
 
 
+@pytest.mark.slow  # slow set: the gate suite's two runs, out of the 3-minute default run
 def test_switching_off_the_peak_alignment_fails_the_projects_own_gate(tmp_path):
     """The gate's PD cells alone, checked with --allow-missing, already fail (and need no training).
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import REPO, make_plugin_dist, pd_store, run_cli
+from conftest import REPO, invoke_cli, make_plugin_dist, pd_store, run_cli
 
 DISCRETE_PLUGIN = """
 import gymnasium
@@ -63,16 +63,16 @@ def test_missing_file(command, tmp_path):
 
 def test_toml_syntax_error_names_the_line(tmp_path):
     path = suite_file(tmp_path, text='[suite]\nname = "x"\nsteps = = 3\n')
-    assert_user_error(run_cli("validate", str(path)), "suite.toml: TOML syntax error", "line 3")
+    assert_user_error(invoke_cli("validate", str(path)), "suite.toml: TOML syntax error", "line 3")
 
 
 def test_unknown_key_and_wrong_type(tmp_path):
     path = suite_file(
         tmp_path, text=BASE.format(agent="halfcheetah", algo="sac", steps=10, params="") + "bogus = 1\n"
     )
-    assert_user_error(run_cli("validate", str(path)), "suite.toml: training.bogus: unknown key")
+    assert_user_error(invoke_cli("validate", str(path)), "suite.toml: training.bogus: unknown key")
     path = suite_file(tmp_path, steps='"ten"')
-    assert_user_error(run_cli("validate", str(path)), "training.steps: Input should be a valid integer")
+    assert_user_error(invoke_cli("validate", str(path)), "training.steps: Input should be a valid integer")
 
 
 @pytest.mark.parametrize(
@@ -88,12 +88,12 @@ def test_non_positive_budget(tmp_path, steps, message):
 
 def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):
     assert_user_error(
-        run_cli("validate", str(suite_file(tmp_path, algo="sca"))),
+        invoke_cli("validate", str(suite_file(tmp_path, algo="sca"))),
         "Unknown algorithm 'sca'. Did you mean 'sac'?",
         "td3",
     )
     assert_user_error(
-        run_cli("validate", str(suite_file(tmp_path, agent="halfchetah"))),
+        invoke_cli("validate", str(suite_file(tmp_path, agent="halfchetah"))),
         "Unknown agent 'halfchetah'. Did you mean 'halfcheetah'?",
     )
     assert_user_error(
@@ -104,9 +104,9 @@ def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):
 
 def test_invalid_agent_parameter_lists_valid_values(tmp_path):
     path = suite_file(tmp_path, params="params = { mass_scale = 0 }")
-    assert_user_error(run_cli("validate", str(path)), "agents[0]", "mass_scale", "> 0")
+    assert_user_error(invoke_cli("validate", str(path)), "agents[0]", "mass_scale", "> 0")
     path = suite_file(tmp_path, params="params = { mas_scale = 2 }")
-    assert_user_error(run_cli("validate", str(path)), "unknown parameter 'mas_scale'", "mass_scale")
+    assert_user_error(invoke_cli("validate", str(path)), "unknown parameter 'mas_scale'", "mass_scale")
 
 
 def test_algorithm_that_cannot_drive_the_action_space(tmp_path):
@@ -186,4 +186,4 @@ def test_unknown_or_invalid_hyperparameter_is_caught_before_training(tmp_path):
         tmp_path,
         text=text.replace("[algorithms.sac]", "[algorithms.sac]\nhyperparameters = { batch_size = -3 }"),
     )
-    assert_user_error(run_cli("validate", str(path)), "algorithms.sac.hyperparameters", "batch_size")
+    assert_user_error(invoke_cli("validate", str(path)), "algorithms.sac.hyperparameters", "batch_size")

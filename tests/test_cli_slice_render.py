@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import REPO, invoke_cli, run_cli
 
 from synbench.store import Store
 
@@ -34,8 +34,15 @@ def cell_ids(out) -> dict[str, str]:
 
 
 def test_validate_only_lists_the_cells_a_slice_would_run(store):
-    result = run_cli(
-        "validate", "suites/arm_pd.toml", "--profile", "smoke", "--only", "dof=3", "--only", "algo=pd"
+    result = invoke_cli(
+        "validate",
+        str(REPO / "suites" / "arm_pd.toml"),
+        "--profile",
+        "smoke",
+        "--only",
+        "dof=3",
+        "--only",
+        "algo=pd",
     )
     assert result.returncode == 0, result.stderr
     assert "--only selects 4 of 12 cells:" in result.stdout  # dof 3: line and circle × pd × 2 seeds
@@ -53,7 +60,8 @@ def test_validate_only_lists_the_cells_a_slice_would_run(store):
     ],
 )
 def test_an_only_that_selects_nothing_exits_2_with_one_line(tmp_path, only, words):
-    result = run_cli("run", *SUITE, "--only", only, "--out", str(tmp_path / "x"))
+    suite = [str(REPO / SUITE[0]), *SUITE[1:]]
+    result = invoke_cli("run", *suite, "--only", only, "--out", str(tmp_path / "x"))
     assert result.returncode == 2 and words in result.stderr, result.stderr
     assert "Traceback" not in result.stderr and not (tmp_path / "x").exists()
 
@@ -89,7 +97,7 @@ def test_render_replays_a_rollout_into_a_gif(store, tmp_path):
 )
 def test_render_refuses_an_unknown_cell_step_or_rollout(store, tmp_path, args, words):
     args = [a.replace("{line}", cell_ids(store)["Arm3D-3dof-line"]) for a in args]
-    result = run_cli("render", str(store), *args, "--output", str(tmp_path / "x.gif"))
+    result = invoke_cli("render", str(store), *args, "--output", str(tmp_path / "x.gif"))
     assert result.returncode == 2 and words in result.stderr, result.stderr
     assert "Traceback" not in result.stderr
 

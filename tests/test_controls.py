@@ -16,6 +16,8 @@ from synbench.metric_table import SynergyMeasure
 from synbench.validity import Observation, judge
 from synbench.variability import NO_VARIABILITY, Variability, noisy_action, rollout_generator
 
+pytestmark = pytest.mark.xdist_group("controls")  # one worker builds the module's fixtures once
+
 AREA = SynergyMeasure("area", across_trials=True)
 COUNT = SynergyMeasure("count")
 

@@ -13,6 +13,8 @@ from synbench.metric_table import run_definitions_from_dicts
 from synbench.plugins import create_plugin_manager
 from synbench.store import CheckpointRecord, Store, StoreWriter
 
+pytestmark = pytest.mark.xdist_group("degenerate_reports")  # one worker builds the module's fixtures once
+
 DEGENERATE = "degenerate: rollouts identical (spread 6e-15 < 0.001), so R²₁ = 1 and SA is maximal"
 
 

@@ -467,7 +467,7 @@ def test_the_synergy_controller_of_docs_plugins_md_passes_the_conformance_check(
     assert "env.unwrapped.data.time" in controller.incompatibility(fake.info({"joints": 3}), env)
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_synergy_controller_runs_as_a_third_party_plugin_with_its_sweep_validated(tmp_path):
     """Installed as a distribution of its own, from the docs' code alone: a suite without [training]."""
     from conftest import make_plugin_dist

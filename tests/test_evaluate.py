@@ -97,7 +97,7 @@ def evaluate(inputs, out: Path, *settings: str, **options) -> list:
 # --------------------------------------------------------------------------------------------------
 # A directory of SB3 checkpoints made outside synbench
 # --------------------------------------------------------------------------------------------------
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_plain_sb3_checkpoints_are_evaluated_and_read_like_any_store(sb3_runs, tmp_path):
     out = tmp_path / "evaluated"
     result = run_cli(
@@ -271,6 +271,7 @@ def _by_origin(cells: list) -> dict:
     return {c["evaluated"]["source"]["cell"]: c for c in cells}
 
 
+@pytest.mark.slow  # slow set: the kept store's training, out of the 3-minute default run
 def test_a_store_reevaluated_with_its_own_settings_reproduces_it_and_other_settings_make_other_cells(
     kept_store, tmp_path
 ):
@@ -353,11 +354,13 @@ def _variability(root: Path, cell_id: str) -> dict:
     return json.loads(text)["settings"]["variability"]
 
 
+@pytest.mark.slow  # slow set: the kept store's training, out of the 3-minute default run
 def test_the_store_itself_is_never_the_output(kept_store):
     with pytest.raises(SynbenchError, match="--out is the store being re-evaluated"):
         plan_evaluation([kept_store], EvaluateOptions(out=kept_store), load_plugins())
 
 
+@pytest.mark.slow  # slow set: the kept store's training, out of the 3-minute default run
 def test_rsl_rl_checkpoints_outside_a_store_take_their_step_from_the_file(kept_store, tmp_path):
     kept = sorted((kept_store / "cells").glob("Hopper-ppo-s0-*/models/*.pt"))
     assert [p.name for p in kept] == ["100.pt", "200.pt"]

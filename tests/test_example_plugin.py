@@ -62,6 +62,7 @@ def installed_example(venv: Path, example: Path) -> Path:
     return venv
 
 
+@pytest.mark.slow  # pip-installs and uninstalls a distribution: slow by nature (about 20 s)
 def test_example_plugin_is_discovered_used_and_gone_after_uninstall(installed_example, example, tmp_path):
     python = installed_example
     entry = listed_plugins(python)["random"]
@@ -120,7 +121,7 @@ window = { start = 10, distance = 0.5 }
 """
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_third_party_metric_is_a_leaderboard_column_in_every_format(installed_example, tmp_path):
     """Declared once by the plugin: column, unit, direction, mean ± sd, CI, p-value, CSV, in the store."""
     import csv

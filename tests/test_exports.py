@@ -19,6 +19,7 @@ def store(arm_pd_smoke_store):
     return arm_pd_smoke_store
 
 
+@pytest.mark.slow  # slow set: the shared SAC store's run, out of the 3-minute default run
 def test_the_tidy_table_holds_every_checkpoint_and_run_value_once(store, tmp_path):
     pandas = pytest.importorskip("pandas")
     path = tmp_path / "results.csv"
@@ -40,6 +41,7 @@ def test_the_tidy_table_holds_every_checkpoint_and_run_value_once(store, tmp_pat
         assert all(cp["train_seconds"] >= 0 for cp in cell["checkpoints"])
 
 
+@pytest.mark.slow  # slow set: the shared SAC store's run, out of the 3-minute default run
 def test_the_rliable_scores_are_runs_by_tasks_per_algorithm(store):
     report = json.loads(run_cli("report", str(store), "--format", "json").stdout)
     text = io.StringIO()
@@ -77,6 +79,7 @@ def test_text_cells_of_the_tidy_table_cannot_start_a_formula():
     assert rows[-1].endswith(",run,5,fsa,,,,")  # not applicable: an empty value (and no wall seconds)
 
 
+@pytest.mark.slow  # slow set: the shared SAC store's run, out of the 3-minute default run
 def test_the_pandas_snippet_of_docs_results_md_runs_on_a_real_export(store, tmp_path, monkeypatch):
     pytest.importorskip("pandas")
     text = (REPO / "docs" / "results.md").read_text(encoding="utf-8")

@@ -149,7 +149,7 @@ def _run_metrics(out: Path) -> dict:
 @pytest.mark.parametrize(
     "sig",
     [
-        signal.SIGKILL,
+        pytest.param(signal.SIGKILL, marks=pytest.mark.slow),  # two real runs and a kill: the slow set
         pytest.param(signal.SIGTERM, marks=pytest.mark.slow),  # the slow set: the same path, other signals
         pytest.param(signal.SIGINT, marks=pytest.mark.slow),
     ],

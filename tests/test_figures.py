@@ -15,6 +15,8 @@ from synbench_reports import figures as F
 
 from synbench import RolloutBatch
 
+pytestmark = pytest.mark.xdist_group("figures")  # one worker builds the module's fixtures once
+
 R, T, J = 2, 40, 2
 
 

@@ -173,6 +173,7 @@ def _is_controller(golden_cell: dict) -> bool:
     return [c["step"] for c in golden_cell["checkpoints"]] == [0]
 
 
+@pytest.mark.slow  # slow set: the controllers' store, out of the 3-minute default run
 def test_the_pd_controllers_reproduce_the_golden_numbers_on_every_machine_kind(arm_pd_controllers):
     """The arm suite's smoke run with ``--algo pd`` (6 cells, a few seconds): a controller computes the
     same numbers on every CPU, so this default test holds them exactly wherever it runs; the SAC cells'
@@ -180,6 +181,7 @@ def test_the_pd_controllers_reproduce_the_golden_numbers_on_every_machine_kind(a
     _assert_same_numbers("arm_pd", arm_pd_controllers, only=_is_controller)
 
 
+@pytest.mark.slow  # slow set: the controllers' store, out of the 3-minute default run
 def test_a_moved_controller_number_fails_on_every_machine_kind(arm_pd_controllers, tmp_path):
     cell = "Arm3D-7dof-circle-pd-s1-01e2c8b1d3"
     moved = _moved(arm_pd_controllers, tmp_path, cell, 0, "energy", 1 + 1e-5)  # a few ulps more than SAME_REL

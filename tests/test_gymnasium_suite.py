@@ -45,7 +45,7 @@ def _run_smoke(tmp_path, *only: str):
     return result.stdout, cells
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_smoke_profile_runs_sac_and_td3_on_the_hopper(tmp_path):
     stdout, cells = _run_smoke(tmp_path, "--only", "label=Hopper")
     assert len(cells) == 4 and "Hopper" in stdout and "FSA" in stdout

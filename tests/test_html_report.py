@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 from conftest import run_cli
 
-pytestmark = pytest.mark.xdist_group("html_report")  # one xdist worker: the store trains once
+# one xdist worker: the store trains once; the slow set: real Chromium and a SAC store
+pytestmark = [pytest.mark.xdist_group("html_report"), pytest.mark.slow]
 CHROMIUM = "/usr/bin/chromium"
 SCRIPT = "<script>alert(1)</script>"
 
@@ -175,7 +176,7 @@ def test_html_opens_in_chromium(html_file: Path, tmp_path: Path) -> None:
         shutil.copy(shot, target / "html_report.png")
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_plot_writes_png_and_svg_inside_out(store: Path, tmp_path: Path) -> None:
     from PIL import Image
 

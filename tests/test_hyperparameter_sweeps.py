@@ -186,7 +186,7 @@ def _pd_sweep(tmp_path):
     return out
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_trend(tmp_path):
     out = _pd_sweep(tmp_path)
     report = json.loads(run_cli("report", str(out), "--format", "json").stdout)
@@ -200,7 +200,7 @@ def test_the_temperature_suites_controller_sweep_runs_with_its_sweep_view_and_tr
     assert "RMS error falls along pd.k" in markdown
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_robustness_grid_reads_the_trend_of_a_hyperparameter_sweep(tmp_path):
     out = _pd_sweep(tmp_path)
     grid = tmp_path / "grid"

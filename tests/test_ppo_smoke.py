@@ -9,7 +9,7 @@ import pytest
 from conftest import REPO, run_cli
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_ppo_smoke_run_on_halfcheetah_and_arm2d(tmp_path):
     out = tmp_path / "ppo"
     result = run_cli(

@@ -455,7 +455,7 @@ def _assert_complete_and_equal(out: Path, numbers: dict, local: dict) -> None:
     assert _files(out) == expected  # each checkpoint's files once, nothing left of a lost attempt
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_cells_run_on_both_nodes_and_only_the_driver_writes_the_store(cluster, local_numbers, worker):
     cluster.gate.touch()
     out = cluster.results / "both"
@@ -473,7 +473,7 @@ def test_cells_run_on_both_nodes_and_only_the_driver_writes_the_store(cluster, l
     _assert_complete_and_equal(out, numbers, local_numbers)
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_node_killed_mid_cell_is_rerun_from_its_start_and_the_store_stays_exact(
     cluster, local_numbers, worker
 ):
@@ -506,7 +506,7 @@ def test_a_node_killed_mid_cell_is_rerun_from_its_start_and_the_store_stays_exac
     _assert_complete_and_equal(out, numbers, local_numbers)
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_the_driver_killed_leaves_no_task_running_and_the_same_command_resumes(
     cluster, local_numbers, worker
 ):

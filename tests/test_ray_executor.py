@@ -41,7 +41,7 @@ def _cells(result) -> list[dict]:
     return json.loads(result.stdout)["cells"]
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_suite_runs_on_ray_with_the_same_numbers_as_locally(tmp_path, fake_plugin_path, stale_ray_tmpdir):
     env = {"RAY_ADDRESS": "", "RAY_USAGE_STATS_ENABLED": "0", "RAY_TMPDIR": str(stale_ray_tmpdir)}
     common = ("run", str(FAKE_SUITE), "--seeds", "1", "--format", "json")

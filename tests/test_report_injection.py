@@ -13,6 +13,8 @@ from synbench.leaderboard import build_report
 from synbench.plugins import create_plugin_manager
 from synbench.store import Store, StoreWriter
 
+pytestmark = pytest.mark.xdist_group("report_injection")  # one worker builds the module's fixtures once
+
 OSC_LINK = "\x1b]8;;http://evil.example\x07click\x1b]8;;\x07"
 LABELS = {
     "markup": "probe[/oops] [link=http://evil.example]x[/link]",

@@ -166,7 +166,7 @@ def test_every_studys_directory_and_this_script_are_tracked_not_ignored(render):
     assert found.stdout.split() == []  # .gitignore ignores reports/* but these
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_rendered_study_has_the_five_files_and_a_readme_with_the_run(render, tmp_path):
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True)
     if commit.returncode != 0:

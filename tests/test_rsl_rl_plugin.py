@@ -28,6 +28,8 @@ import synbench.hookspecs
 from synbench.api import AgentInfo, Algorithm, Policy, TrainContext, WindowSpec
 from synbench.errors import InvalidParameterError, SynbenchError
 
+pytestmark = pytest.mark.xdist_group("rsl_rl_plugin")  # one worker builds the module's fixtures once
+
 TINY = {
     "num_envs": 2,
     "num_steps_per_env": 16,
@@ -511,7 +513,7 @@ window = {{ start = 20, distance = 2.0 }}
 """
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_synbench_run_trains_ppo_and_refuses_a_misaligned_schedule(tmp_path: Path) -> None:
     import json
 

@@ -138,7 +138,7 @@ def test_evaluation_does_not_disturb_training_and_policies_stay_frozen(algorithm
         first.save(tmp_path / "late")
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_save_writes_a_loadable_zip(tmp_path: Path) -> None:
     from sbx import SAC
 
@@ -239,7 +239,7 @@ def test_missing_sbx_is_one_clear_line_and_the_plugin_still_lists_its_algorithms
     assert issubclass(DependencyNotInstalled, ImportError)
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_jax_is_held_to_the_granted_threads() -> None:
     """XLA's intra-op pool (threads named tf_XLAEigen) has num_threads threads, not one per core."""
     if len(os.sched_getaffinity(0)) < 2:
@@ -270,7 +270,7 @@ def test_jax_is_held_to_the_granted_threads() -> None:
     assert out[2]["granted"] == 2 and out[2]["pool"] == 2
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_cli_smoke_run(tmp_path: Path) -> None:
     """Both algorithms in one run, one worker: JAX is imported once for the two cells."""
     out = tmp_path / "out"

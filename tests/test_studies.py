@@ -13,6 +13,8 @@ from synbench.plugins import create_plugin_manager
 from synbench.store import CheckpointRecord, Store, StoreWriter
 from synbench.studies import region
 
+pytestmark = pytest.mark.xdist_group("studies")  # one worker builds the module's fixtures once
+
 SWEEP = {2: (1.0, 0.05), 4: (2.0, 0.02), 6: (3.0, 0.03), 8: (4.0, 0.06)}
 """dof → (SEA, RMS error): medians 2.5 and 0.04, so 2 unfit, 4 optimal, 6 redundant, 8 underperformed."""
 EXPECTED_REGIONS = {2: "unfit", 4: "optimal", 6: "redundant", 8: "underperformed"}

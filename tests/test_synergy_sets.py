@@ -19,6 +19,8 @@ from synbench.synergy_extraction import (
     load_synergy_set,
 )
 
+pytestmark = pytest.mark.xdist_group("synergy_sets")  # one worker builds the module's fixtures once
+
 
 def test_the_count_is_the_first_k_reaching_the_threshold():
     assert synergies.count_at(np.array([0.5, 0.89, 0.9, 1.0])) == 3

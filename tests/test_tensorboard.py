@@ -8,7 +8,7 @@ import pytest
 from conftest import ARM_PD_SMOKE_GROUP, run_cli
 
 
-@pytest.mark.slow  # slow set (CI's second step): the shared store's run keeps the default run under 4 min
+@pytest.mark.slow  # slow set (CI's second step): the shared store's run keeps the default run under 3 min
 @pytest.mark.xdist_group(ARM_PD_SMOKE_GROUP)
 def test_a_two_worker_run_writes_one_event_file_per_cell_with_every_checkpoint(arm_pd_smoke_store):
     """The shared store was run with --workers 2 --tensorboard."""

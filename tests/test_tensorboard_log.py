@@ -77,6 +77,7 @@ def test_a_log_that_cannot_be_written_stops_with_one_warning_and_raises_nothing(
         log.close()
 
 
+@pytest.mark.slow  # slow set: two real runs, out of the 3-minute default run
 def test_run_refuses_a_log_dir_that_is_a_file_and_a_redone_cell_keeps_one_event_file(tmp_path):
     out = pd_store(tmp_path, "tb")
     suite = tmp_path / "pd.toml"

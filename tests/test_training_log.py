@@ -128,7 +128,7 @@ def _sac_runs(tmp_path: Path, logged: bool) -> Path:
     return out
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_logged_sac_run_trains_exactly_as_an_unlogged_one(tmp_path):
     logged, plain = _sac_runs(tmp_path, True), _sac_runs(tmp_path, False)
     query = "SELECT step, metric, value FROM checkpoint_metrics ORDER BY step, metric"
@@ -136,6 +136,7 @@ def test_a_logged_sac_run_trains_exactly_as_an_unlogged_one(tmp_path):
         assert a.execute(query).fetchall() == b.execute(query).fetchall()  # same training, bit for bit
 
 
+@pytest.mark.slow  # slow set: a real SAC run, out of the 3-minute default run
 def test_a_logged_sac_run_logs_its_episodes_losses_and_train_seconds(tmp_path):
     logged = _sac_runs(tmp_path, True)
     scalars = _scalars(logged / "tensorboard")
@@ -153,7 +154,7 @@ def test_a_logged_sac_run_logs_its_episodes_losses_and_train_seconds(tmp_path):
     assert sum(seconds) <= cell["train_seconds"] + 1e-6  # the cell's training time holds its parts
 
 
-@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 4 minutes
+@pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
 def test_a_logged_ppo_run_logs_its_losses_once_per_iteration(tmp_path):
     suite = _suite(tmp_path, "ppo", "{ num_envs = 2, num_steps_per_env = 50 }")
     text = suite.read_text().replace("steps = 600", "steps = 300")

@@ -164,6 +164,7 @@ def test_a_metric_fails_over_a_report_if_it_fails_in_any_table():
     assert report_metric_validity(report, "performance") is None
 
 
+@pytest.mark.slow  # slow set: a real run and its judgement, out of the 3-minute default run
 @pytest.mark.xdist_group("validity-pd-store")
 def test_a_real_store_keeps_its_verdicts_and_every_format_shows_them(tmp_path):
     out = pd_store(tmp_path)

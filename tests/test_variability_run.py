@@ -13,6 +13,9 @@ from synbench.rollout import RolloutBatch
 from synbench.runner import run_suite
 from synbench.store import Store
 
+# one worker builds the module's fixtures once; the slow set: two real SAC runs
+pytestmark = [pytest.mark.xdist_group("variability_run"), pytest.mark.slow]
+
 SUITE = """
 seeds = 1
 
