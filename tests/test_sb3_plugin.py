@@ -311,6 +311,18 @@ def test_final_checkpoint_is_what_bare_sb3_learns(sac_noisy: Recorder) -> None:
     assert_identical(dict(model.policy.state_dict()), sac_noisy.final)
 
 
+def test_training_leaves_no_empty_sb3_folder_in_the_temporary_directory(tmp_path, monkeypatch) -> None:
+    """SB3's default logger makes a ``SB3-<date-time>`` folder per ``learn``; synbench's writes nowhere."""
+    import tempfile
+
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temporary))
+    train(SACAlgorithm(), lambda step, policy: None, tmp_path / "work", total_steps=200,
+          checkpoints=(100, 200))  # fmt: skip
+    assert list(temporary.iterdir()) == []
+
+
 # --------------------------------------------------------------------------------------------------
 # Real training: TD3 on HalfCheetah-v5 (MuJoCo; exploration noise comes from numpy's global RNG)
 # --------------------------------------------------------------------------------------------------

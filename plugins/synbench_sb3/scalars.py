@@ -58,6 +58,15 @@ def scalar(value: Any) -> float | None:
     return float(number) if isinstance(number, numbers.Real) and not isinstance(number, bool) else None
 
 
+def silent_logger() -> Logger:
+    """An SB3 logger that writes nowhere.
+
+    Without one, every ``learn`` makes an empty ``SB3-<date-time>`` folder in the system's temporary
+    directory (SB3's ``configure_logger``).
+    """
+    return Logger(folder=None, output_formats=[])
+
+
 def forwarding_logger(log_scalar: Callable[[str, float, int], None]) -> Logger:
     """An SB3 logger for ``model.set_logger`` whose values go to ``log_scalar`` (and nowhere else)."""
     return Logger(folder=None, output_formats=[ForwardingWriter(log_scalar)])

@@ -117,10 +117,12 @@ class SB3APIAlgorithm(AlgorithmBase):
                 raise SynbenchError(reason)
             with self._placed(device):
                 model = self._build(env, hyperparameters, context.seed, device)
-                if context.logging:  # SB3's train/* values into the run's TensorBoard files
-                    from synbench_sb3.scalars import forwarding_logger
+                from synbench_sb3.scalars import forwarding_logger, silent_logger
 
+                if context.logging:  # SB3's train/* values into the run's TensorBoard files
                     model.set_logger(forwarding_logger(context.log_scalar))
+                else:  # no empty /tmp/SB3-<date-time> folder per cell
+                    model.set_logger(silent_logger())
                 emitter = self._emitter(checkpoints, context.on_checkpoint)
                 logged = {"log_interval": 1} if context.logging else {}  # SB3 writes its log every episode
                 model.learn(total_timesteps=context.total_steps, callback=emitter, **logged)
