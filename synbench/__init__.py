@@ -5,13 +5,6 @@ This module is the public API: the names a plugin author imports. Everything els
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("synbench")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
-    __version__ = "0+unknown"
-
 from synbench.aggregation import aggregate_report
 from synbench.algorithm_base import AlgorithmBase
 from synbench.api import (
@@ -75,6 +68,7 @@ from synbench.rollout import RolloutBatch
 from synbench.signals import SIGNALS, Signal
 from synbench.studies import REGIONS, region
 from synbench.variability import NO_VARIABILITY, Variability
+from synbench.version import VERSION as __version__
 
 __all__ = [
     "NO_VARIABILITY",

@@ -46,7 +46,6 @@ from synbench.variability import NO_VARIABILITY, Variability
 if TYPE_CHECKING:  # pragma: no cover
     import gymnasium
 
-    from synbench.checkpoint_context import CheckpointContext
     from synbench.rollout import RolloutBatch
 
 SIGNALS_KEY = "synbench"
@@ -506,6 +505,39 @@ class EvaluationSettings:
     synergy_vaf: float = 0.9
 
 
+class MetricContext(Protocol):
+    """What a metric's ``measure(context)`` is handed: the shape of :class:`synbench.CheckpointContext`.
+
+    The cell runner hands a :class:`synbench.CheckpointContext` (``synbench.checkpoint_context``, which
+    builds on this module); a metric's annotation names this protocol so that the import goes one way.
+
+    Attributes:
+        batch: the checkpoint's rollouts (R rollouts × T steps; :mod:`synbench.rollout`).
+        agent: the agent configuration's :class:`AgentInfo`.
+        settings: the cell's :class:`EvaluationSettings`.
+        step: the checkpoint's env steps of training (``None`` outside a run).
+    """
+
+    batch: RolloutBatch
+    agent: AgentInfo
+    settings: EvaluationSettings
+    step: int | None
+
+    def shared(self, key: str, compute: Callable[[Any], Any]) -> Any:
+        """``compute(context)``, computed once per checkpoint under ``key``."""
+        ...
+
+    @property
+    def analysis(self) -> Any:
+        """The checkpoint's synergy analysis (:class:`synbench.synergy_analysis.CheckpointAnalysis`)."""
+        ...
+
+    @property
+    def window(self) -> tuple[int, int] | None:
+        """(start, length) of the synergy window in env steps, or ``None``."""
+        ...
+
+
 @runtime_checkable
 class Metric(Protocol):
     """A per-checkpoint metric: one number from one checkpoint's rollouts.
@@ -537,7 +569,7 @@ class Metric(Protocol):
     unit: str
     description: str
 
-    def measure(self, context: CheckpointContext) -> float | None:
+    def measure(self, context: MetricContext) -> float | None:
         """The value at one checkpoint, or ``None`` where the metric does not apply to this agent.
 
         ``context`` (:class:`synbench.CheckpointContext`) holds the checkpoint's rollouts

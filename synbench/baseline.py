@@ -109,7 +109,7 @@ def freeze(
     Raises:
         BaselineError: for an unfinished run without ``allow_unfinished``.
     """
-    from synbench import __version__
+    from synbench.version import VERSION as __version__
 
     run = store.latest_run()
     cells = store.cells(run["cells"])

@@ -317,7 +317,7 @@ def check(
     skipped = sorted({(r["agent"], r["algorithm"]) for r in comparisons if r["verdict"] == "skipped"})
     if skipped:
         notes.append(f"{len(skipped)} groups have no finished cell in this run and were skipped")
-    from synbench import __version__
+    from synbench.version import VERSION as __version__
 
     if baseline.get("synbench_version") not in (None, __version__):
         notes.append(

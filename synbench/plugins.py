@@ -277,7 +277,7 @@ def warn_if_legacy(metric: Any, plugin: str) -> None:
 
 
 def _synbench_version() -> str:
-    from synbench import __version__
+    from synbench.version import VERSION as __version__
 
     return __version__
 

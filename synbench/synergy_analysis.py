@@ -10,7 +10,7 @@ max SA − min SA over the run's checkpoints in training order).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -18,9 +18,6 @@ from synbench.api import AgentInfo, Direction, EvaluationSettings, WindowSpec
 from synbench.metric_table import RunLevel, SynergyMeasure
 from synbench.metrics import synergy
 from synbench.rollout import RolloutBatch
-
-if TYPE_CHECKING:  # pragma: no cover
-    from synbench.checkpoint_context import CheckpointContext
 
 
 @dataclass
@@ -171,6 +168,18 @@ def window_not_reached(n_steps: int, window: WindowSpec) -> str | None:
     return None
 
 
+class _Analysed(Protocol):
+    """What :class:`_AnalysisMetric` reads of a :class:`synbench.CheckpointContext`.
+
+    That class builds on this module; naming it here by its shape keeps the import one way.
+    """
+
+    @property
+    def analysis(self) -> CheckpointAnalysis:
+        """The checkpoint's synergy analysis."""
+        ...
+
+
 @dataclass(frozen=True)
 class _AnalysisMetric:
     """A metric whose value is one entry of the checkpoint's synergy analysis."""
@@ -183,7 +192,7 @@ class _AnalysisMetric:
     run_level: tuple[RunLevel, ...]
     synergy: SynergyMeasure | None = None
 
-    def measure(self, context: CheckpointContext) -> float | None:
+    def measure(self, context: _Analysed) -> float | None:
         """The analysis's value of this metric (``None`` where undefined)."""
         return context.analysis.metrics[self.name]
 
