@@ -142,10 +142,11 @@ def calibration_seconds(repeats: int = 5, products: int = 40) -> float:
 def machine_speed(rates: dict[str, Any] | None = None) -> float:
     """How many times faster than the rates' machine this machine runs one cell.
 
-    ``SYNBENCH_MACHINE_SPEED`` when set (an empty value counts as unset); else the reference workload's seconds recorded in the rates
-    over this machine's (:func:`calibration_seconds`, about 0.1 s). The best of five short repeats reads
-    the cores' speed, not their load: on a machine busy with other work the cells run slower than
-    predicted (measured here: 1.01× with both cores busy with a robustness grid, 0.94–1.0× idle).
+    ``SYNBENCH_MACHINE_SPEED`` when set (an empty value counts as unset); else the reference workload's
+    seconds recorded in the rates over this machine's (:func:`calibration_seconds`, about 0.1 s). The
+    best of five short repeats reads the cores' speed, not their load: on a machine busy with other work
+    the cells run slower than predicted (measured here: 1.01× with both cores busy with a robustness
+    grid, 0.94–1.0× idle).
 
     Raises:
         SynbenchError: ``SYNBENCH_MACHINE_SPEED`` is not a positive number.
