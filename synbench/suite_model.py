@@ -22,9 +22,9 @@ from pydantic import (
     model_validator,
 )
 
+from synbench.gate.tolerance import check_key, parse_rule
 from synbench.overlay import overlay
 from synbench.parameter_kinds import DEVICE_WORDS, is_device
-from synbench.tolerance import check_key, parse_rule
 from synbench.toml_values import first_repeat, short_repr
 
 if sys.version_info >= (3, 11):

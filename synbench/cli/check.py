@@ -39,7 +39,7 @@ def baseline(
     ),
 ) -> None:
     """Freeze the latest run of RESULTS as a baseline for `synbench check` (JSON)."""
-    from synbench.baseline import declared_tolerances, freeze
+    from synbench.gate.baseline import declared_tolerances, freeze
     from synbench.plugins import load_plugins
     from synbench.store import Store, atomic_write_text
 
@@ -69,7 +69,7 @@ def baseline(
 
 def _parse_tolerances(options: list[str] | None) -> dict[str, Any]:
     from synbench.errors import BaselineError
-    from synbench.tolerance import parse_assignment
+    from synbench.gate.tolerance import parse_assignment
 
     rules = {}
     for option in options or []:
@@ -96,7 +96,7 @@ def _delta(row: dict[str, Any]) -> str:
 
 def render_rich(report: dict[str, Any], console: Console, show_all: bool = False) -> None:
     """Print the rows of a check report that moved (every row with ``show_all``) and a summary."""
-    from synbench.baseline_check import moved
+    from synbench.gate.check import moved
 
     rows = [r for r in report["comparisons"] if show_all or moved(r)]
     suite = report["suite"]
@@ -156,10 +156,10 @@ def check(
     show_all: bool = typer.Option(False, "--all", help="Show every comparison, not only what moved."),
 ) -> None:
     """Compare the latest run of RESULTS with a baseline; exit 1 on a regression, 2 on unusable input."""
-    from synbench.baseline import load_baseline
-    from synbench.baseline_check import check as run_check
-    from synbench.baseline_check import junit_xml, tolerances_for
     from synbench.errors import BaselineError
+    from synbench.gate.baseline import load_baseline
+    from synbench.gate.check import check as run_check
+    from synbench.gate.check import junit_xml, tolerances_for
     from synbench.store import Store, atomic_write_text
 
     if report_format not in FORMATS:

@@ -4,7 +4,7 @@
 docs/ci.md): per cell group (agent label × algorithm) and run-level metric, the per-seed values, their
 summary, the metric's unit and direction on the group's task, and a fingerprint of everything that
 changes the numbers; :func:`load_baseline` reads one back, checked. Comparing a later run with it is
-:mod:`synbench.baseline_check`. Every unusable input raises
+:mod:`synbench.gate.check`. Every unusable input raises
 :class:`~synbench.errors.BaselineError` (or :class:`~synbench.errors.StoreError`) with one line.
 """
 
@@ -20,11 +20,11 @@ from typing import Any
 import numpy as np
 
 from synbench.errors import BaselineError
-from synbench.metric_table import run_definitions_from_dicts
-from synbench.store import Store
-from synbench.tolerance import (
+from synbench.gate.tolerance import (
     parse_rule,
 )
+from synbench.metric_table import run_definitions_from_dicts
+from synbench.store import Store
 
 BASELINE_SCHEMA = "synbench.baseline"
 BASELINE_SCHEMA_VERSION = 1

@@ -1,7 +1,7 @@
 """Checking a run against a baseline: per metric, in its direction, under the tolerance rules.
 
-:func:`check` compares the latest run of a store with a baseline (:mod:`synbench.baseline`), metric by
-metric, each in its own direction, under the tolerance rules of :mod:`synbench.tolerance`;
+:func:`check` compares the latest run of a store with a baseline (:mod:`synbench.gate.baseline`), metric by
+metric, each in its own direction, under the tolerance rules of :mod:`synbench.gate.tolerance`;
 :func:`junit_xml` renders its result as JUnit XML. Every unusable input raises
 :class:`~synbench.errors.BaselineError` (or :class:`~synbench.errors.StoreError`) with one line.
 """
@@ -16,15 +16,13 @@ from typing import Any
 
 import numpy as np
 
-from synbench.baseline import (
+from synbench.errors import BaselineError, did_you_mean
+from synbench.gate.baseline import (
     _finite,
     fingerprint,
     summarise,
 )
-from synbench.errors import BaselineError, did_you_mean
-from synbench.metrics import stats
-from synbench.store import Store
-from synbench.tolerance import (
+from synbench.gate.tolerance import (
     DEFAULT_RULE,
     MIN_SEEDS_FOR_TEST,
     Rule,
@@ -32,6 +30,8 @@ from synbench.tolerance import (
     lookup,
     parse_rule,
 )
+from synbench.metrics import stats
+from synbench.store import Store
 
 CHECK_SCHEMA = "synbench.check"
 
