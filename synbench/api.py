@@ -28,7 +28,7 @@ defaults filled in. An agent refuses a *combination* of individually valid value
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Protocol, TextIO, runtime_checkable
@@ -41,6 +41,7 @@ from synbench.parameters import resolve_parameters as resolve_parameters
 from synbench.performance_kinds import PERFORMANCE_KINDS as PERFORMANCE_KINDS
 from synbench.performance_kinds import TASK_SCORE_KINDS as TASK_SCORE_KINDS
 from synbench.performance_kinds import agent_info_problem
+from synbench.schedule_rules import checked_schedule as checked_schedule  # re-exported: part of the contract
 from synbench.variability import NO_VARIABILITY, Variability
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -335,45 +336,6 @@ class TrainContext:
     def __post_init__(self) -> None:
         """Enforce the schedule guarantees (see :func:`checked_schedule`)."""
         self.checkpoints = checked_schedule(self.total_steps, self.checkpoints, "TrainContext")
-
-
-def checked_schedule(total_steps: Any, checkpoints: Any, owner: str) -> tuple[int, ...]:
-    """``checkpoints`` as a tuple of ints, if it is a valid schedule for a budget of ``total_steps``.
-
-    The guarantees every algorithm may rely on: ``total_steps`` is an int >= 0, and ``checkpoints`` a
-    non-empty, strictly ascending sequence of ints >= 0 (env steps) ending at ``total_steps``.
-
-    Raises:
-        ValueError: naming ``owner`` and the broken guarantee.
-    """
-    import itertools
-    import numbers
-
-    def is_int(value: Any) -> bool:
-        return isinstance(value, numbers.Integral) and not isinstance(value, bool)
-
-    if not is_int(total_steps) or total_steps < 0:
-        raise ValueError(f"{owner}: total_steps must be an int >= 0 (env steps); got {total_steps!r}")
-    if isinstance(checkpoints, str | bytes) or not isinstance(checkpoints, Iterable):
-        raise ValueError(f"{owner}: checkpoints must be a tuple of env steps; got {checkpoints!r}")
-    steps = tuple(checkpoints)
-    problem = None
-    if not steps:
-        problem = "it is empty"
-    elif not all(is_int(step) for step in steps):
-        problem = "not every entry is an int"
-    elif steps[0] < 0:
-        problem = "it starts below 0"
-    elif any(b <= a for a, b in itertools.pairwise(steps)):
-        problem = "it is not strictly ascending"
-    elif steps[-1] != total_steps:
-        problem = f"it does not end at total_steps {total_steps}"
-    if problem is not None:
-        raise ValueError(
-            f"{owner}: checkpoints must be strictly ascending env steps (ints) in [0, {total_steps}] "
-            f"ending at total_steps {total_steps}, but {problem}: got {list(steps)}."
-        )
-    return tuple(int(step) for step in steps)
 
 
 @runtime_checkable
