@@ -156,7 +156,7 @@ class _TimedMetric:
 def case_cell(case: Case, plugins: Any) -> tuple[Any, Any]:
     """The suite (``paper`` profile) and its SAC cell of the case's agent configuration (seed 0)."""
     from synbench.cells import expand_cells
-    from synbench.suite import load_suite
+    from synbench.config.suite import load_suite
 
     suite = load_suite(ROOT / "suites" / f"{case.suite}.toml", "paper")
     want = dict(case.params)

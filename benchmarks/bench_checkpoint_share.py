@@ -43,11 +43,11 @@ from synbench.cell_runner import CellRunner
 from synbench.cells import Cell, Schedule, expand_cells
 from synbench.checkpoint_context import measure as measure_metric
 from synbench.collector import RolloutCollector
+from synbench.config.suite import Suite, load_suite
 from synbench.planning import Plan
 from synbench.plugins import create_plugin_manager
 from synbench.runner import execute
 from synbench.store import StoreWriter
-from synbench.suite import Suite, load_suite
 
 SUITE = Path(__file__).resolve().parent.parent / "suites" / "locomotion.toml"
 

@@ -68,8 +68,8 @@ class Evaluation:
         from synbench.checkpoint_context import CheckpointContext
         from synbench.checkpoint_context import measure as measure_metric
         from synbench.collector import RolloutCollector
+        from synbench.config.suite import Evaluation as EvaluationSpec
         from synbench.plugins import load_plugins
-        from synbench.suite import Evaluation as EvaluationSpec
 
         plugins = load_plugins()
         agent = plugins.agents.get(self.agent_name)

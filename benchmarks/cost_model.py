@@ -1,6 +1,6 @@
 """Core-hours of every standard suite per profile, from its budgets and bench_throughput.py's measurements.
 
-For each cell of ``suites/*.toml`` with each profile (``synbench.suite.load_suite`` +
+For each cell of ``suites/*.toml`` with each profile (``synbench.config.suite.load_suite`` +
 ``synbench.cells.expand_cells``, every algorithm of the suite):
 
     training   = total env steps / the measured steps/s of (algorithm, agent)
@@ -27,9 +27,9 @@ from typing import Any
 
 from synbench import SynbenchError
 from synbench.cells import expand_cells
+from synbench.config.suite import load_suite
 from synbench.planning.cost import RATES_FILE, cell_seconds
 from synbench.plugins import create_plugin_manager
-from synbench.suite import load_suite
 
 ROOT = Path(__file__).resolve().parent.parent
 PROFILES = ("paper", "quick", "smoke")

@@ -28,10 +28,10 @@ import numpy as np
 from synbench.cells import evaluation_settings
 from synbench.checkpoint_context import CheckpointContext
 from synbench.collector import RolloutCollector
+from synbench.config.suite import Evaluation
 from synbench.metrics import synergy
 from synbench.plugins import create_plugin_manager
 from synbench.standard_metrics import performance_per_rollout, ucm_analysis_of_checkpoint
-from synbench.suite import Evaluation
 from synbench.synergy_analysis import is_degenerate
 
 SETTINGS: list[dict[str, Any]] = [

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 from synbench.api import Algorithm, EvaluationSettings, checked_schedule
 
 if TYPE_CHECKING:  # pragma: no cover
-    from synbench.suite import Evaluation, Training
+    from synbench.config.suite import Evaluation, Training
 
 
 @dataclass(frozen=True)

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from synbench.cell import Schedule
+from synbench.config.suite import AgentConfiguration, Suite, Training
 from synbench.errors import SuiteError
-from synbench.suite import AgentConfiguration, Suite, Training
 
 if TYPE_CHECKING:  # pragma: no cover
     from synbench.plugins import Plugins

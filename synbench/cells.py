@@ -14,13 +14,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from synbench.algorithm_sweeps import (
-    HyperparameterCheck,
-    configuration_algorithms,
-    configuration_hyperparameters,
-    hyper_suffix,
-    hyperparameter_location,
-)
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
 from synbench.cell import (
@@ -34,8 +27,15 @@ from synbench.cell import (
     training_payload,
 )
 from synbench.cell_schedules import Schedules, TrainingPlace
+from synbench.config.algorithm_sweeps import (
+    HyperparameterCheck,
+    configuration_algorithms,
+    configuration_hyperparameters,
+    hyper_suffix,
+    hyperparameter_location,
+)
+from synbench.config.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError, key_suffix
-from synbench.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
 

@@ -20,6 +20,7 @@ from synbench import provenance
 from synbench.cell_group import CellGroup, group_jobs, item_messages, run_item
 from synbench.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
 from synbench.cells import variability_setting
+from synbench.config.suite import Suite
 from synbench.executors import AUTO, AttemptLost
 from synbench.planning.plan import Plan
 from synbench.planning.resources import Resources, algorithm_threads, decide_resources
@@ -27,7 +28,6 @@ from synbench.planning.run import plan_run
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.recorder import CellState, Progress, RecorderSet, RunRecorder
 from synbench.store import StoreWriter, check_output_dir, exclusive_run
-from synbench.suite import Suite
 from synbench.synergy_analysis import SYNERGY_METRICS
 from synbench.tensorboard_log import TensorBoardLog
 

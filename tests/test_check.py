@@ -17,11 +17,11 @@ from pathlib import Path
 import pytest
 from conftest import REPO, invoke_cli, run_cli
 
+from synbench.config.suite import parse_suite
 from synbench.errors import BaselineError, SuiteError
 from synbench.gate.baseline import declared_tolerances, fingerprint, load_baseline
 from synbench.gate.check import compare_metric
 from synbench.gate.tolerance import DEFAULT_RULE, lookup, parse_assignment, parse_rule
-from synbench.suite import parse_suite
 
 pytestmark = pytest.mark.xdist_group("check")  # one xdist worker: the module's run trains once
 TINY = str(REPO / "tests" / "suites" / "sac_tiny.toml")

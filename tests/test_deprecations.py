@@ -73,3 +73,18 @@ def test_the_old_planning_module_warns_and_still_works():
     from synbench.planning import plan_evaluation
 
     assert module.plan_evaluation is plan_evaluation
+
+
+@pytest.mark.parametrize("old, new", [("synbench.suite", "synbench.config.suite"),
+                                      ("synbench.overlay", "synbench.config.overlay")])  # fmt: skip
+def test_a_moved_module_warns_once_imported_by_its_old_name_and_is_the_same_module(old, new):
+    import importlib
+    import sys
+
+    sys.modules.pop(old, None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        module = importlib.import_module(old)
+    words = [str(w.message) for w in caught]
+    assert any(f"{old} is deprecated: import {new}" in text and "0.2" in text for text in words)
+    assert module is importlib.import_module(new)

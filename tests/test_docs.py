@@ -22,9 +22,9 @@ from typing import Any
 import pytest
 from conftest import REPO, run_cli
 
+from synbench.config.overlay import overlay
+from synbench.config.suite import parse_suite
 from synbench.errors import SynbenchError
-from synbench.overlay import overlay
-from synbench.suite import parse_suite
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -21,8 +21,8 @@ import pytest
 import yaml
 from conftest import run_cli
 
+from synbench.config.overlay import overlay
 from synbench.errors import SynbenchError
-from synbench.overlay import overlay
 from synbench.planning import EvaluateOptions, parse_settings, plan_evaluation
 from synbench.plugins import load_plugins
 from synbench.rollout import RolloutBatch

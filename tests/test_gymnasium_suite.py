@@ -6,9 +6,9 @@ import pytest
 from conftest import REPO, run_cli
 
 from synbench.cells import expand_cells
+from synbench.config.suite import load_suite
 from synbench.plugins import load_plugins
 from synbench.store import Store
-from synbench.suite import load_suite
 
 SUITE = REPO / "suites" / "gymnasium.toml"
 

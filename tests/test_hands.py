@@ -21,9 +21,9 @@ from synbench import InvalidParameterError, WindowSpec
 from synbench.cells import expand_cells
 from synbench.checkpoint_context import CheckpointContext
 from synbench.collector import RolloutCollector
+from synbench.config.suite import load_suite
 from synbench.plugins import load_plugins
 from synbench.posture_metrics import POSTURE_METRICS
-from synbench.suite import load_suite
 from synbench.testing import check_agent
 
 SUITE = REPO / "suites" / "hands.toml"

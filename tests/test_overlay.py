@@ -1,9 +1,9 @@
-"""The one overlay rule (synbench.overlay), tested once: every layered setting goes through it."""
+"""The one overlay rule (synbench.config.overlay), tested once: every layered setting goes through it."""
 
 from __future__ import annotations
 
-from synbench.overlay import CLEARING_VALUES, EXCLUSIVE_KEYS, overlay
-from synbench.suite import parse_suite
+from synbench.config.overlay import CLEARING_VALUES, EXCLUSIVE_KEYS, overlay
+from synbench.config.suite import parse_suite
 
 SUITE = {
     "suite": {"name": "layers"},

@@ -10,6 +10,7 @@ import pytest
 from conftest import REPO
 
 from synbench.cells import expand_cells
+from synbench.config.suite import load_suite
 from synbench.errors import SynbenchError
 from synbench.executors import available_cores
 from synbench.planning.cost import (
@@ -24,7 +25,6 @@ from synbench.planning.cost import (
     wall_seconds,
 )
 from synbench.plugins import create_plugin_manager
-from synbench.suite import load_suite
 
 
 @pytest.fixture(scope="module")

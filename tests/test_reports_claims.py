@@ -497,7 +497,7 @@ def test_every_study_linked_from_the_claims_table_is_complete():
 
 @pytest.mark.parametrize("study", _studies(), ids=lambda p: p.name)
 def test_a_studys_suite_file_still_validates_and_its_command_names_it(study):
-    from synbench.suite import load_suite
+    from synbench.config.suite import load_suite
 
     readme = (study / "README.md").read_text(encoding="utf-8")
     profile = "quick"

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 from conftest import REPO
 
+from synbench.config.suite import Training, load_suite, parse_suite
 from synbench.errors import SuiteError
-from synbench.suite import Training, load_suite, parse_suite
 
 MINIMAL = {
     "suite": {"name": "t"},
@@ -130,7 +130,7 @@ def test_every_standard_suite_validates_under_every_profile(path):
     ["../../escape", "/abs/path", "a/b", "", "x\x00y", ".hidden", "a" * 65, "sp ace", "a\\b", "..", "ü"],
 )
 def test_a_suite_name_can_never_become_a_path_outside_results(name, tmp_path):
-    from synbench.suite import parse_suite
+    from synbench.config.suite import parse_suite
 
     raw = {
         "suite": {"name": name},
@@ -144,7 +144,7 @@ def test_a_suite_name_can_never_become_a_path_outside_results(name, tmp_path):
 
 @pytest.mark.parametrize("name", ["locomotion", "arm-pd", "v1.2_test", "A" * 64])
 def test_ordinary_suite_names_are_valid(name):
-    from synbench.suite import parse_suite
+    from synbench.config.suite import parse_suite
 
     raw = {
         "suite": {"name": name},

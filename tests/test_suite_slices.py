@@ -8,10 +8,10 @@ import pytest
 from conftest import REPO
 
 from synbench.cells import expand_cells
+from synbench.config.suite import load_suite, parse_suite
 from synbench.errors import SuiteError, SynbenchError
 from synbench.plugins import create_plugin_manager
 from synbench.selection import parse_selector, select_cells
-from synbench.suite import load_suite, parse_suite
 
 BASE = {
     "suite": {"name": "t"},

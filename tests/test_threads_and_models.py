@@ -9,6 +9,7 @@ import subprocess
 import pytest
 from conftest import REPO, SYNBENCH
 
+from synbench.config.suite import load_suite
 from synbench.errors import PluginError, SuiteError
 from synbench.executors import (
     WorkerPlan,
@@ -21,7 +22,6 @@ from synbench.executors import (
 from synbench.plugins import create_plugin_manager, load_plugins
 from synbench.runner import CellState, Progress, algorithm_threads, execute, plan_run
 from synbench.store import Store
-from synbench.suite import load_suite
 
 FAKE_SUITE = REPO / "tests" / "suites" / "fake.toml"
 SBX_THREADS = 1  # measured: docs/scaling.md, "Threads per algorithm"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import tomllib
 
-from synbench.toml_depth import Nesting, too_deep
+from synbench.config.toml_depth import Nesting, too_deep
 
 
 def test_the_line_and_key_path_where_an_inline_chain_starts():

@@ -1,10 +1,10 @@
-"""When two values of a suite file are one setting (synbench.toml_values), exactly."""
+"""When two values of a suite file are one setting (synbench.config.toml_values), exactly."""
 
 from __future__ import annotations
 
 import pytest
 
-from synbench.toml_values import first_repeat, same_value, short_repr
+from synbench.config.toml_values import first_repeat, same_value, short_repr
 
 
 @pytest.mark.parametrize(

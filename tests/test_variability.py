@@ -11,9 +11,9 @@ import pytest
 from synbench import NO_VARIABILITY, StartSpread, Variability, capabilities_of
 from synbench.cells import expand_cells
 from synbench.collector import RolloutCollector
+from synbench.config.suite import parse_suite
 from synbench.errors import SuiteError, SynbenchError
 from synbench.plugins import create_plugin_manager
-from synbench.suite import parse_suite
 from synbench.variability import noisy_action, rollout_generator, signal_noisy_action
 
 PARAMS = {"dof": 4}

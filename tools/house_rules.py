@@ -13,8 +13,8 @@
   the others;
 - **suite hand-offs**: for ``synbench run``'s planning of a standard suite, the sequence of core modules
   that hold the suite (the validated ``Suite``, or its raw TOML tables) as control passes between
-  functions, calls and returns alike (the suite file's modules, ``synbench.suite*``, counted as one), and
-  how often that sequence returns to a module it has already left ("back and forth").
+  functions, calls and returns alike (the suite file's modules, ``synbench.config.suite*``, counted as
+  one), and how often that sequence returns to a module it has already left ("back and forth").
 
 Run from the repository root with the project's environment; nothing is written.
 """
@@ -152,8 +152,8 @@ def longest_chain(graph: dict[str, set[str]]) -> list[str]:
 def suite_handoffs(suite_file: str = "suites/locomotion.toml", profile: str = "smoke") -> list[str]:
     """The core modules whose functions receive the suite, in call order, while ``plan_run`` plans it."""
     sys.path.insert(0, str(ROOT))
+    from synbench.config.suite import Suite
     from synbench.plugins import create_plugin_manager
-    from synbench.suite import Suite
 
     plugins = create_plugin_manager()
     planner = _planner()
@@ -200,10 +200,10 @@ def _planner():
 
 
 COMPONENTS = {
-    "synbench.suite_model": "synbench.suite",
-    "synbench.suite_profiles": "synbench.suite",
-    "synbench.suite_errors": "synbench.suite",
-    "synbench.agent_configurations": "synbench.suite",
+    "synbench.config.suite_model": "synbench.config.suite",
+    "synbench.config.suite_profiles": "synbench.config.suite",
+    "synbench.config.suite_errors": "synbench.config.suite",
+    "synbench.config.agent_configurations": "synbench.config.suite",
     "synbench.cell_schedules": "synbench.cells",
 }
 """Modules counted as one component in the hand-offs (one concern split into files for size)."""

@@ -52,11 +52,11 @@ def validate(
     """
     from synbench.cells import expand_cells, variability_setting
     from synbench.cli.plugins import warn_broken_plugins
+    from synbench.config.suite import load_suite
     from synbench.executors import available_cores
     from synbench.planning.cost import machine_speed
     from synbench.plugins import load_plugins
     from synbench.selection import select_cells
-    from synbench.suite import load_suite
 
     plugins = load_plugins()
     warn_broken_plugins(plugins)

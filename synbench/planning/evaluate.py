@@ -23,10 +23,12 @@ from typing import Any
 
 from synbench.cell import Cell, Schedule, cell_id, evaluation_payload, id_hyperparameters, id_parameters
 from synbench.cells import check_configuration, configure_agent
+from synbench.config.overlay import overlay
+from synbench.config.suite import Suite, load_suite, parse_suite
+from synbench.config.toml_values import same_value
 from synbench.errors import SynbenchError
 from synbench.model_files import load_checked, sha256_of
 from synbench.model_sources import SourceRun, find_runs, step_from_name
-from synbench.overlay import overlay
 from synbench.planning.evaluate_inputs import (
     Configured,
     EvaluateOptions,
@@ -37,8 +39,6 @@ from synbench.planning.evaluate_inputs import (
 )
 from synbench.planning.plan import Plan, plan_cells
 from synbench.plugins import Plugins, create_plugin_manager
-from synbench.suite import Suite, load_suite, parse_suite
-from synbench.toml_values import same_value
 
 __all__ = ["EvaluateOptions", "parse_settings", "plan_evaluation"]
 
@@ -186,7 +186,7 @@ def _kept_sweep(
 
     ``param`` is an agent parameter, or a swept hyperparameter ``<algorithm>.<name>`` (kept while the
     evaluated cell is that algorithm's, with that value). Values compare as settings
-    (:func:`~synbench.toml_values.same_value`: ``100`` is ``100.0``, a tuple its list).
+    (:func:`~synbench.config.toml_values.same_value`: ``100`` is ``100.0``, a tuple its list).
     """
     if sweep is None:
         return None

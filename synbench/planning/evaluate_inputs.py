@@ -4,7 +4,7 @@
 :class:`Configured`: the agent configuration, the algorithm that loads its model files, its resolved
 hyperparameters and its seed, each from the input where it says (a synbench store says all), else from the
 options (``--algo``, ``--env``, ``--agent``, ``--suite``), with ``--set`` laid over them by the one overlay
-rule (:func:`synbench.overlay.overlay`).
+rule (:func:`synbench.config.overlay.overlay`).
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from synbench.config.overlay import overlay
+from synbench.config.suite import MAX_SEED, Suite, agent_configurations
 from synbench.errors import InvalidParameterError, SynbenchError, UnknownNameError
 from synbench.model_sources import SourceRun
-from synbench.overlay import overlay
 from synbench.plugins import Plugins
-from synbench.suite import MAX_SEED, Suite, agent_configurations
 
 if sys.version_info >= (3, 11):
     import tomllib

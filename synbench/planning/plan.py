@@ -14,8 +14,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from synbench.cell import Cell
+from synbench.config.suite import Suite
 from synbench.store import Store, check_output_dir
-from synbench.suite import Suite
 
 PlanKind = Literal["run", "evaluate"]
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from synbench.cells import expand_cells
+from synbench.config.suite import load_suite, with_seed_count
 from synbench.planning.plan import Plan, plan_cells
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.selection import select_cells
-from synbench.suite import load_suite, with_seed_count
 
 
 def plan_run(

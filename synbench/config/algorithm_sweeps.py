@@ -1,7 +1,7 @@
 """What a configuration of a hyperparameter sweep runs, and the algorithms' own hyperparameter check.
 
 A suite's ``sweep = { hyperparameter = "<algorithm>.<name>", values = [...] }`` (docs/suites.md, "Sweeps
-over algorithm hyperparameters") makes one :class:`~synbench.suite.AgentConfiguration` per value; these
+over algorithm hyperparameters") makes one :class:`~synbench.config.suite.AgentConfiguration` per value; these
 helpers of :func:`synbench.cells.expand_cells` say which algorithms it runs, resolve its hyperparameters
 with the location of every refusal, and run an algorithm's optional ``check_hyperparameters`` on a
 configuration's env.
@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from synbench.api import AgentInfo
+from synbench.config.suite import AgentConfiguration, Suite
 from synbench.errors import InvalidParameterError, SuiteError, did_you_mean, key_suffix
 from synbench.plugins import Plugins
-from synbench.suite import AgentConfiguration, Suite
 
 
 def hyperparameter_location(suite: Suite, config: AgentConfiguration, name: str, key: tuple = ()) -> str:

@@ -2,7 +2,7 @@
 
 :func:`synbench.cells.expand_cells` expands every configuration into cells (× algorithm × seed); a
 hyperparameter sweep's configurations carry their own hyperparameters and run their algorithm only.
-Re-exported by :mod:`synbench.suite`; import them from there.
+Re-exported by :mod:`synbench.config.suite`; import them from there.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from synbench.suite_model import Evaluation, Suite, Training
+from synbench.config.suite_model import Evaluation, Suite, Training
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from synbench.config.suite_model import MAX_ERROR_LINES, VARIABILITY_EXAMPLE
+from synbench.config.toml_values import short_repr
 from synbench.errors import SuiteError
-from synbench.suite_model import MAX_ERROR_LINES, VARIABILITY_EXAMPLE
-from synbench.toml_values import short_repr
 from synbench.variability import KINDS as VARIABILITY_KINDS
 
 

@@ -1,8 +1,8 @@
 """Profiles: a ``[profiles.<name>]`` table validated on its own, then laid over the suite it belongs to.
 
-Every layer goes through the one overlay rule (:func:`synbench.overlay.overlay`); the layers of each
+Every layer goes through the one overlay rule (:func:`synbench.config.overlay.overlay`); the layers of each
 setting are listed in docs/suites.md ("How layers combine"). The merged tables are validated by
-:mod:`synbench.suite` afterwards.
+:mod:`synbench.config.suite` afterwards.
 """
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ from typing import Any
 
 from pydantic import ValidationError
 
+from synbench.config.overlay import overlay
+from synbench.config.suite_errors import _render_errors
+from synbench.config.suite_model import Evaluation, Profile, TrainingOverride
 from synbench.errors import SuiteError
-from synbench.overlay import overlay
-from synbench.suite_errors import _render_errors
-from synbench.suite_model import Evaluation, Profile, TrainingOverride
 
 
 def _profiles(source: str, raw: dict[str, Any]) -> dict[str, Profile]:

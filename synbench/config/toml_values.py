@@ -1,7 +1,8 @@
 """What a value of a suite file means as a setting: when two are one setting, and how an error shows one.
 
 Pure functions on the plain values TOML gives (numbers, strings, booleans, lists, tables); used by the
-suite model (a sweep's values must be distinct settings) and by :mod:`synbench.overlay` (a clearing value).
+suite model (a sweep's values must be distinct settings) and by :mod:`synbench.config.overlay` (a
+clearing value).
 """
 
 from __future__ import annotations

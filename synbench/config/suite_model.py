@@ -1,6 +1,6 @@
 """The suite file's schema: pydantic models of every table, with their bounds (docs/suites.md).
 
-:mod:`synbench.suite` reads a file into these models (profiles laid over by the one overlay rule) and
+:mod:`synbench.config.suite` reads a file into these models (profiles laid over by the one overlay rule) and
 re-exports them; import them from there. Validation here is structural (types, ranges, keys); names and
 parameters are resolved against the plugins when a suite is expanded (:func:`synbench.cells.expand_cells`).
 """
@@ -22,10 +22,10 @@ from pydantic import (
     model_validator,
 )
 
+from synbench.config.overlay import overlay
+from synbench.config.toml_values import first_repeat, short_repr
 from synbench.gate.tolerance import check_key, parse_rule
-from synbench.overlay import overlay
 from synbench.parameter_kinds import DEVICE_WORDS, is_device
-from synbench.toml_values import first_repeat, short_repr
 
 if sys.version_info >= (3, 11):
     pass
