@@ -537,7 +537,15 @@ def test_refused_in_process(name, fake_site, store, tmp_path, capsys):
     assert snapshot(store) == before
 
 
-@pytest.mark.parametrize("name", RUN_SAMPLE)
+RUN_SAMPLE_DEFAULT = ("type-seeds-bool", "file-tables-nested-3000-deep", "range-seeds-1e23",
+                      "duplicate-label")  # fmt: skip
+"""One case per kind of refusal in the default run; the rest of :data:`RUN_SAMPLE` in the slow set (each
+case costs two fresh interpreters; every case of the corpus also runs in-process above)."""
+
+
+@pytest.mark.parametrize(
+    "name", [n if n in RUN_SAMPLE_DEFAULT else pytest.param(n, marks=pytest.mark.slow) for n in RUN_SAMPLE]
+)
 def test_run_refuses_before_touching_the_store(name, fake_site, store, tmp_path):
     case = CASES[name]
     path = write_case(tmp_path, case)
@@ -567,4 +575,4 @@ def test_the_corpus_is_large_and_covers_every_category():
         "hyper",
     } <= prefixes
     assert {"duplicate", "profile", "check"} <= prefixes
-    assert set(RUN_SAMPLE) <= set(CASES)
+    assert set(RUN_SAMPLE) <= set(CASES) and set(RUN_SAMPLE_DEFAULT) <= set(RUN_SAMPLE)
