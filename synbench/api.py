@@ -141,6 +141,11 @@ class AgentInfo:
             raise ValueError(problem)
         object.__setattr__(self, "posture_joints", tuple(self.posture_joints))
 
+    @property
+    def posture_indices(self) -> tuple[int, ...]:
+        """:attr:`posture_joints` as indices into :attr:`joint_names` (and the rollouts' ``qpos`` columns)."""
+        return tuple(self.joint_names.index(name) for name in self.posture_joints)
+
 
 @runtime_checkable
 class Agent(Protocol):

@@ -158,7 +158,7 @@ def expand_cells(suite: Suite, plugins: Plugins, algorithms: Sequence[str] | Non
             partial(hyperparameter_location, suite, config),
         )
         id_params = id_parameters(agent, params)
-        posture = tuple(info.joint_names.index(name) for name in info.posture_joints)
+        posture = info.posture_indices
         for algo_name in runs:
             hyper = hyper_for[algo_name]
             id_hyper = id_hyperparameters(plugins.algorithms.get(algo_name), hyper)

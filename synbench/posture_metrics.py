@@ -12,6 +12,7 @@ postures read as few synergies), or where the postures do not vary.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
@@ -35,11 +36,9 @@ identical rollouts (a deterministic policy from one start state) have nothing to
 def posture_analysis_of_checkpoint(context: CheckpointContext) -> postures.PostureSynergies | None:
     """The PCA of the checkpoint's final postures, or ``None`` where it does not apply (module docstring)."""
     agent, batch = context.agent, context.batch
-    names = tuple(getattr(agent, "posture_joints", ()) or ())
-    if not names or batch.qpos is None:
+    if not agent.posture_joints or batch.qpos is None:
         return None
-    index = [list(agent.joint_names).index(name) for name in names]
-    final = postures.final_postures(batch.qpos, index)
+    final = postures.final_postures(batch.qpos, list(agent.posture_indices))
     if not postures.measurable(*final.shape):
         return None
     if float(np.sqrt(np.mean(np.var(final, axis=0)))) < POSTURE_SPREAD:
@@ -47,12 +46,12 @@ def posture_analysis_of_checkpoint(context: CheckpointContext) -> postures.Postu
     return postures.posture_synergies(final)
 
 
-class _PostureValue:
+class _PostureValue(ABC):
     """A metric whose value is read from the checkpoint's posture analysis (``value``), or ``None``."""
 
+    @abstractmethod
     def value(self, result: postures.PostureSynergies) -> float:
-        """The metric's number in the analysis."""
-        raise NotImplementedError
+        """The metric's number in the analysis (each posture metric says which)."""
 
     def measure(self, context: CheckpointContext) -> float | None:
         """The value of the checkpoint's posture analysis, or ``None`` where it does not apply."""

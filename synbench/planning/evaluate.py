@@ -250,7 +250,7 @@ def _cell(
         keep_models="none",
         episode_steps=episode_steps,
         evaluated=evaluated,
-        posture_joints=tuple(info.joint_names.index(name) for name in info.posture_joints),
+        posture_joints=info.posture_indices,
         # not part of the id: the same cells as before
         sweep=_kept_sweep(c.run.sweep, params, c.algorithm, dict(c.hyperparameters)),
     )
