@@ -95,31 +95,26 @@ def _usage(param: TyperArgument):
     return shown
 
 
-class Command(TyperCommand):
+class _ReadableHelp:
+    """Mixed into a click command or group: readable metavars on its options, none on its flags."""
+
+    params: list[Any]
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        readable(self.params)
+
+    def get_help_option(self, ctx: Any) -> Any:
+        """The ``--help`` flag, without a metavar."""
+        option = super().get_help_option(ctx)  # type: ignore[misc]
+        if option is not None:
+            option.metavar = ""
+        return option
+
+
+class Command(_ReadableHelp, TyperCommand):
     """A synbench command: readable metavars on its options, none on its flags (:func:`readable`)."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        readable(self.params)
 
-    def get_help_option(self, ctx: Any) -> Any:
-        """The ``--help`` flag, without a metavar."""
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.metavar = ""
-        return option
-
-
-class Group(TyperGroup):
+class Group(_ReadableHelp, TyperGroup):
     """The ``synbench`` group: as :class:`Command` for its own options (``--version``, ``--help``)."""
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        readable(self.params)
-
-    def get_help_option(self, ctx: Any) -> Any:
-        """The ``--help`` flag, without a metavar."""
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.metavar = ""
-        return option

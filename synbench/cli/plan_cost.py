@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import typer
@@ -58,7 +59,7 @@ def confirm_cost(
     *,
     yes: bool,
     interactive: bool,
-    cheaper: dict[str, Cost],
+    cheaper: Callable[[], dict[str, Cost]],
     profile: str | None,
 ) -> None:
     """Go on when the predicted wall time is within the threshold, ``yes`` is given, or the user says so.
@@ -67,8 +68,8 @@ def confirm_cost(
         cost: the plan's predicted cost.
         yes: ``--yes``.
         interactive: whether to ask on the terminal (stdin and stderr are terminals, not ``--quiet``).
-        cheaper: every profile's cost at the same slice (:func:`profile_costs`); those predicted within
-            the threshold are named.
+        cheaper: every profile's cost at the same slice (:func:`profile_costs`), called only above the
+            threshold (it expands every profile); those predicted within it are named.
         profile: the plan's profile.
 
     Raises:
@@ -78,7 +79,7 @@ def confirm_cost(
         return
     within = [
         (name, other)
-        for name, other in sorted(cheaper.items(), key=lambda item: -item[1].wall_seconds)
+        for name, other in sorted(cheaper().items(), key=lambda item: -item[1].wall_seconds)
         if name != profile and other.cells and other.wall_hours <= CONFIRM_ABOVE_HOURS
     ]
     if within:

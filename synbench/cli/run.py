@@ -241,21 +241,21 @@ def _confirm_cost(
 ) -> None:
     """Print the plan's predicted cost; above the threshold, go on only with --yes or the user's word."""
     from synbench.cli.plan_cost import confirm_cost, is_interactive, print_cost, profile_costs
-    from synbench.planning.cost import CONFIRM_ABOVE_HOURS
 
     cost = print_cost(console, plan, resources)
-    if yes or cost.wall_hours <= CONFIRM_ABOVE_HOURS:
-        return
-    cheaper = profile_costs(
-        suite,
-        plugins,
-        algorithms=algo or None,
-        seeds=seeds,
-        only=only or None,
-        workers=resources.workers,
-        cores=resources.cores,
-        speed=cost.speed,
-    )
+
+    def cheaper() -> dict:
+        return profile_costs(
+            suite,
+            plugins,
+            algorithms=algo or None,
+            seeds=seeds,
+            only=only or None,
+            workers=resources.workers,
+            cores=resources.cores,
+            speed=cost.speed,
+        )
+
     chosen = plan.suite.profile if profile is None else profile
     confirm_cost(cost, yes=yes, interactive=is_interactive(console), cheaper=cheaper, profile=chosen)
 
