@@ -54,6 +54,7 @@ from synbench.hyperparameters import hyperparameter
 from synbench.hyperparameters import resolve as resolve_hyperparameters
 from synbench.metric_table import REDUCTIONS, RunLevel, SynergyMeasure
 from synbench.metrics.postures import PostureSynergies, final_postures, posture_synergies
+from synbench.moved_modules import install as _install_moved_modules
 from synbench.parameter_kinds import KINDS as PARAMETER_KINDS
 from synbench.parameter_kinds import KeyedTypeError, TypeCheck, parameter
 from synbench.parameter_kinds import boolean as check_bool
@@ -69,6 +70,8 @@ from synbench.signals import SIGNALS, Signal
 from synbench.studies import REGIONS, region
 from synbench.variability import NO_VARIABILITY, Variability
 from synbench.version import VERSION as __version__
+
+_install_moved_modules()  # old module paths keep working until 0.2 (synbench.moved_modules)
 
 __all__ = [
     "NO_VARIABILITY",

@@ -14,6 +14,7 @@ import pytest
 from conftest import REPO
 
 from synbench.deprecation import current_version, message, version_tuple, warn_deprecated
+from synbench.moved_modules import MOVED
 
 SOURCES = sorted([*(REPO / "synbench").rglob("*.py"), *(REPO / "plugins").rglob("*.py")])
 
@@ -75,8 +76,7 @@ def test_the_old_planning_module_warns_and_still_works():
     assert module.plan_evaluation is plan_evaluation
 
 
-@pytest.mark.parametrize("old, new", [("synbench.suite", "synbench.config.suite"),
-                                      ("synbench.overlay", "synbench.config.overlay")])  # fmt: skip
+@pytest.mark.parametrize("old, new", sorted(MOVED.items()))
 def test_a_moved_module_warns_once_imported_by_its_old_name_and_is_the_same_module(old, new):
     import importlib
     import sys
@@ -88,3 +88,19 @@ def test_a_moved_module_warns_once_imported_by_its_old_name_and_is_the_same_modu
     words = [str(w.message) for w in caught]
     assert any(f"{old} is deprecated: import {new}" in text and "0.2" in text for text in words)
     assert module is importlib.import_module(new)
+    sys.modules.pop(old, None)
+
+
+def test_the_moved_paths_are_the_modules_that_moved():
+    """Every old path is gone from the tree (the hook would hide a file there) and every new one exists."""
+    for old, new in MOVED.items():
+        assert not (REPO / (old.replace(".", "/") + ".py")).exists(), f"{old} is a file again: unlist it"
+        assert (REPO / (new.replace(".", "/") + ".py")).exists(), f"{old} moved to {new}, which is missing"
+    assert "synbench.suite" in MOVED and "synbench.overlay" in MOVED  # the paths docs/*.md named
+
+
+def test_an_unknown_old_path_is_still_an_import_error():
+    import importlib
+
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("synbench.no_such_module")

@@ -499,3 +499,17 @@ def test_the_synergy_controller_runs_as_a_third_party_plugin_with_its_sweep_vali
     report = json.loads(run_cli("report", str(out), "--format", "json", pythonpath=site).stdout)
     counts = {c["sweep"][1]: c["run_metrics"]["synergy_count"] for c in report["cells"]}
     assert counts == {1: 1, 3: 3}  # the spatial synergy count finds the controller's K
+
+
+def test_no_doc_names_a_module_path_from_before_the_packages():
+    """The docs name each module where it lives now; the old paths only import for old callers."""
+    from synbench.moved_modules import MOVED
+
+    pattern = re.compile(r"(?<![\w.])(" + "|".join(re.escape(old) for old in MOVED) + r")\b(?![\"'])")
+    docs = [*(REPO / "docs").glob("*.md"), REPO / "README.md", *(REPO / "examples").rglob("*.md")]
+    found = [
+        f"{path.relative_to(REPO)}: {match.group(1)}"
+        for path in docs
+        for match in pattern.finditer(path.read_text(encoding="utf-8"))
+    ]
+    assert not found, f"name the module where it lives now (synbench.moved_modules.MOVED): {found}"
