@@ -9,8 +9,8 @@ thread:
   agent plugin, reset with the collector's seeds, stepped together with one ``policy.act(obs)`` per
   rollout per step — the very calls the collector makes with ``evaluation.batched_rollouts = false``
   (the suites' setting), so the two produce the same actions (checked: ``bare_action_difference``);
-- **synbench**: what :meth:`synbench.cell_runner.CellRunner.on_checkpoint` does for one checkpoint — the
-  collector's rollouts, the :class:`~synbench.checkpoint_context.CheckpointContext`, every metric of the
+- **synbench**: what :meth:`synbench.execution.cell_runner.CellRunner.on_checkpoint` does for one checkpoint —
+  the collector's rollouts, the :class:`~synbench.checkpoint_context.CheckpointContext`, every metric of the
   suite, the synergy set (:mod:`synbench.synergy_extraction`, PCA + NMF), the checkpoint's message — and
   the driver's write of that message (unpickled as the pool transport delivers it, written by a
   :class:`~synbench.store.StoreWriter` into a temporary store).
@@ -122,7 +122,7 @@ def patched(parts: Parts) -> Iterator[None]:
     """Time the evaluation's parts by wrapping them where the cell runner calls them."""
     import synbench.checkpoint_context
     import synbench.synergy_extraction
-    from synbench.collector import RolloutCollector
+    from synbench.execution.collector import RolloutCollector
     from synbench.rollout import RolloutBatch
     from synbench.synergy_extraction import SynergySet
 
@@ -155,8 +155,8 @@ class _TimedMetric:
 
 def case_cell(case: Case, plugins: Any) -> tuple[Any, Any]:
     """The suite (``paper`` profile) and its SAC cell of the case's agent configuration (seed 0)."""
-    from synbench.cells import expand_cells
     from synbench.config.suite import load_suite
+    from synbench.execution.cells import expand_cells
 
     suite = load_suite(ROOT / "suites" / f"{case.suite}.toml", "paper")
     want = dict(case.params)
@@ -215,7 +215,7 @@ class Evaluation:
     """synbench's evaluation of one checkpoint after another, each written into a temporary store."""
 
     def __init__(self, suite: Any, cell: Any, plugins: Any, parts: Parts, scratch: Path) -> None:
-        from synbench.cell_runner import CellJob, CellRunner
+        from synbench.execution.cell_runner import CellJob, CellRunner
         from synbench.runner import selected_metrics
         from synbench.store import StoreWriter
 
@@ -238,7 +238,7 @@ class Evaluation:
 
     def checkpoint(self, step: int, policy: Any) -> tuple[dict[str, float], dict[str, float]]:
         """Evaluate ``policy`` as the checkpoint at ``step``: its parts' exclusive wall and CPU seconds."""
-        from synbench.collector import RolloutCollector
+        from synbench.execution.collector import RolloutCollector
 
         collect = RolloutCollector.collect
 

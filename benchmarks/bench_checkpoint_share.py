@@ -37,13 +37,13 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import synbench.cell_runner
 import synbench.checkpoint_context
-from synbench.cell_runner import CellRunner
-from synbench.cells import Cell, Schedule, expand_cells
+import synbench.execution.cell_runner
 from synbench.checkpoint_context import measure as measure_metric
-from synbench.collector import RolloutCollector
 from synbench.config.suite import Suite, load_suite
+from synbench.execution.cell_runner import CellRunner
+from synbench.execution.cells import Cell, Schedule, expand_cells
+from synbench.execution.collector import RolloutCollector
 from synbench.planning import Plan
 from synbench.plugins import create_plugin_manager
 from synbench.runner import execute
@@ -123,7 +123,7 @@ class Phases:
             (CellRunner, "on_checkpoint", self._on_checkpoint),
             (RolloutCollector, "collect", _adding(self.current, "rollouts")),
             (synbench.checkpoint_context, "analyse_synergy", _adding(self.current, "metrics")),
-            (synbench.cell_runner, "run_level_values", _adding(self.once, "metrics")),
+            (synbench.execution.cell_runner, "run_level_values", _adding(self.once, "metrics")),
             (StoreWriter, "add_checkpoint", _adding(self.written, "storage")),
             (StoreWriter, "finish_cell", _adding(self.once, "storage")),
         )

@@ -31,10 +31,10 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
-from synbench.cell_messages import CheckpointDone
-from synbench.cell_runner import CellJob, run_cell
+from synbench.execution.cell_messages import CheckpointDone
+from synbench.execution.cell_runner import CellJob, run_cell
+from synbench.execution.recorder import RunRecorder
 from synbench.plugins import create_plugin_manager
-from synbench.recorder import RunRecorder
 from synbench.runner import execute, plan_run, selected_metrics
 from synbench.store import CheckpointRecord, StoreWriter
 
@@ -209,7 +209,7 @@ def transport_cost(
     """
     import random
 
-    from synbench.executors import LocalExecutor
+    from synbench.execution.executors import LocalExecutor
 
     rng = random.Random(0)
     files = {

@@ -21,7 +21,7 @@ def compare(rollouts: int = 10, steps: int = 1000, repeats: int = 3) -> dict:
     from stable_baselines3 import SAC
     from synbench_sb3.checkpoints import SB3Policy
 
-    from synbench.collector import RolloutCollector
+    from synbench.execution.collector import RolloutCollector
     from synbench.plugins import create_plugin_manager
 
     previous = torch.get_num_threads()

@@ -1,7 +1,7 @@
 """Core-hours of every standard suite per profile, from its budgets and bench_throughput.py's measurements.
 
 For each cell of ``suites/*.toml`` with each profile (``synbench.config.suite.load_suite`` +
-``synbench.cells.expand_cells``, every algorithm of the suite):
+``synbench.execution.cells.expand_cells``, every algorithm of the suite):
 
     training   = total env steps / the measured steps/s of (algorithm, agent)
     evaluation = checkpoints × rollouts × rollout steps × the agent's measured seconds per rollout step
@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from synbench import SynbenchError
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite
+from synbench.execution.cells import expand_cells
 from synbench.planning.cost import RATES_FILE, cell_seconds
 from synbench.plugins import create_plugin_manager
 

@@ -173,7 +173,7 @@ def bench_sbx(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
 def bench_threads(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
     import bench_threads
 
-    from synbench.executors import preferred_threads
+    from synbench.execution.executors import preferred_threads
     from synbench.plugins import create_plugin_manager
 
     try:
@@ -267,7 +267,7 @@ def _restore_threads() -> None:
 
 
 def bench_workers(sizes: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    from synbench.executors import available_cores, worker_plan
+    from synbench.execution.executors import available_cores, worker_plan
 
     seeds, repeats = sizes["seeds"], sizes["repeats"]
     times: dict[str, list[float]] = {"one_worker_2_threads": [], "auto": []}
@@ -407,7 +407,7 @@ EXPECTED = {
 
 
 def machine() -> dict[str, Any]:
-    from synbench.executors import available_cores
+    from synbench.execution.executors import available_cores
 
     versions = {"python": platform.python_version()}
     for module in ("torch", "stable_baselines3", "numpy", "mujoco", "sklearn", "ray", "jax", "sbx"):

@@ -14,7 +14,7 @@ import itertools
 import numpy as np
 from synbench_pd.controller import PDPolicy
 
-from synbench.collector import RolloutCollector
+from synbench.execution.collector import RolloutCollector
 from synbench.metrics.energy import rms_error, work_from_steps
 from synbench.plugins import load_plugins
 

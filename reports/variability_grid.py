@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from synbench.cells import evaluation_settings
 from synbench.checkpoint_context import CheckpointContext
-from synbench.collector import RolloutCollector
 from synbench.config.suite import Evaluation
+from synbench.execution.cells import evaluation_settings
+from synbench.execution.collector import RolloutCollector
 from synbench.metrics import synergy
 from synbench.plugins import create_plugin_manager
 from synbench.standard_metrics import performance_per_rollout, ucm_analysis_of_checkpoint

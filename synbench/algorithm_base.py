@@ -49,7 +49,7 @@ class AlgorithmBase(ABC):
             stored results (``{}``: none).
         preferred_threads: the CPU threads at which one cell trains fastest when it has a core for each;
             ``synbench run`` grants that many, capped at the cores per busy worker, unless ``--threads``
-            is given (:func:`synbench.executors.cell_threads`). 1 by default.
+            is given (:func:`synbench.execution.executors.cell_threads`). 1 by default.
         stochastic_policy: whether the policies it hands out can sample their own actions
             (:class:`synbench.StochasticPolicy`), for ``evaluation.variability`` kind ``policy_sampling``.
     """

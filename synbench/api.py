@@ -155,7 +155,8 @@ class Agent(Protocol):
     :class:`~synbench.capabilities.RenderEnv` capability (``synbench render``); the env itself may offer
     capabilities through ``synbench_capabilities()`` (see :mod:`synbench.capabilities`); and
     ``id_parameters(params) -> Mapping``, the parameters as a cell id hashes them (default: all), so
-    results stored before a parameter was added or changed keep their ids (``synbench.cell.id_parameters``).
+    results stored before a parameter was added or changed keep their ids
+    (``synbench.execution.cell.id_parameters``).
     """
 
     name: str
@@ -385,12 +386,12 @@ class Algorithm(Protocol):
     # cannot hand out checkpoints at these env steps (e.g. PPO only between iterations); the suite check
     # calls it, so a bad schedule is refused before any training.
     # Optional: ``added_hyperparameters: Mapping[str, Any]``, hyperparameters added after results were
-    # stored → their default, at which they are left out of the cell id (synbench.cells.id_hyperparameters).
-    # Optional: ``preferred_threads: int`` (>= 1; 1 when absent), the CPU threads at which one cell trains
-    # fastest; the run grants that many, capped at the cores per busy worker, unless ``--threads`` is
-    # given (synbench.executors.cell_threads). ``TrainContext.num_threads`` is what was granted.
-    # Optional, for ``synbench evaluate`` (checkpoints trained elsewhere; docs/plugins.md, "Loading model
-    # files"), together:
+    # stored → their default, at which they are left out of the cell id
+    # (synbench.execution.cells.id_hyperparameters). Optional: ``preferred_threads: int`` (>= 1; 1 when
+    # absent), the CPU threads at which one cell trains fastest; the run grants that many, capped at the cores
+    # per busy worker, unless ``--threads`` is given (synbench.execution.executors.cell_threads).
+    # ``TrainContext.num_threads`` is what was granted. Optional, for ``synbench evaluate`` (checkpoints
+    # trained elsewhere; docs/plugins.md, "Loading model files"), together:
     # - ``load_policy(model_file, agent, env, hyperparameters, *, num_threads=1) -> Policy``: the frozen
     #   deterministic policy of one model file, for ``env`` (an env of ``agent``, the caller closes it), the
     #   resolved ``hyperparameters`` and ``num_threads`` CPU threads to act with (as TrainContext's); its
@@ -447,7 +448,7 @@ class EvaluationSettings:
         degenerate_spread: a checkpoint whose rollouts differ by less than this relative spread
             (:func:`synbench.metrics.synergy.rollout_spread`) is flagged as degenerate.
         batched_rollouts: collect the R rollouts in lockstep, one ``act_batch`` call per step, for a
-            policy that has it (see :mod:`synbench.collector`).
+            policy that has it (see :mod:`synbench.execution.collector`).
         variability: what makes the R rollouts differ (:mod:`synbench.variability`); the default
             :data:`~synbench.variability.NO_VARIABILITY` is the thesis's protocol.
         synergy_vaf: the VAF threshold of the synergy counts (:mod:`synbench.metrics.synergies`).

@@ -6,10 +6,10 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from synbench.errors import PluginError
-from synbench.executors import LocalExecutor
+from synbench.execution.executors import LocalExecutor
+from synbench.execution.ray_executor import RayExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.posture_metrics import POSTURE_METRICS
-from synbench.ray_executor import RayExecutor
 from synbench.standard_metrics import STANDARD_METRICS
 from synbench.synergy_analysis import SYNERGY_METRICS
 from synbench.synergy_extraction import SYNERGY_COUNTS

@@ -1,8 +1,8 @@
 """Model files of checkpoints trained elsewhere: their SHA-256, and loading one through its algorithm.
 
 Shared by :mod:`synbench.evaluation` (which loads every file once when planning, so an unreadable file is
-refused before anything is written) and :mod:`synbench.cell_runner` (which loads it again in the worker,
-after checking that its bytes are the ones planned).
+refused before anything is written) and :mod:`synbench.execution.cell_runner` (which loads it again in the
+worker, after checking that its bytes are the ones planned).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Module paths that moved into packages, kept importable until synbench 0.2: one table, one import hook.
 
-``import synbench.suite`` (the path docs/scaling.md named before the suite family became a package)
-gives the very module ``synbench.config.suite`` — the same object, so ``isinstance`` checks and
+``import synbench.collector`` (the path docs/metrics.md named before the execution family became a package)
+gives the very module ``synbench.execution.collector`` — the same object, so ``isinstance`` checks and
 monkeypatches see one module — with a :class:`DeprecationWarning` naming the new path and the version that
 removes the old one. :data:`MOVED` is the one list of moved paths; :func:`install` (called by
 ``synbench/__init__.py``) puts the hook on :data:`sys.meta_path`, where it answers for those names only.
@@ -24,6 +24,10 @@ _FAMILIES: dict[str, tuple[str, ...]] = {
         "suite", "suite_model", "suite_errors", "suite_profiles", "overlay", "toml_values", "toml_depth",
         "agent_configurations", "algorithm_sweeps",
     ),
+    "execution": (
+        "cell", "cells", "cell_schedules", "cell_messages", "cell_runner", "cell_group", "collector",
+        "recorder", "executors", "ray_executor",
+    ),
 }  # fmt: skip
 
 MOVED: dict[str, str] = {
@@ -32,7 +36,7 @@ MOVED: dict[str, str] = {
     "synbench.baseline_check": "synbench.gate.check",
     "synbench.tolerance": "synbench.gate.tolerance",
 }
-"""Each old module path and the path it moved to (``"synbench.suite"`` → ``"synbench.config.suite"``)."""
+"""Each old module path and the path it moved to (``"synbench.cells"`` → ``"synbench.execution.cells"``)."""
 
 
 class _MovedModuleLoader(importlib.abc.Loader):

@@ -3,11 +3,11 @@
 A rollout file keeps the actions and the actuated joints' positions, not the whole simulator state, so a
 rollout is *replayed*: the cell's agent env is rebuilt from the store (agent name and resolved
 parameters), reset with the seed the evaluation used (``evaluation seed + 1000 · cell seed + rollout``,
-as :class:`~synbench.cell_runner.CellRunner` seeds its :class:`~synbench.collector.RolloutCollector`) and
-driven open-loop by the stored actions (the applied ones, with any motor noise of
-``evaluation.variability``; a ``start_spread`` is set on the render env too). The physics is deterministic,
-so the frames are those of the evaluated rollout; the replayed joint positions are compared with the
-stored ones to prove it.
+as :class:`~synbench.execution.cell_runner.CellRunner` seeds its
+:class:`~synbench.execution.collector.RolloutCollector`) and driven open-loop by the stored actions (the
+applied ones, with any motor noise of ``evaluation.variability``; a ``start_spread`` is set on the render env
+too). The physics is deterministic, so the frames are those of the evaluated rollout; the replayed joint
+positions are compared with the stored ones to prove it.
 
 Rendering is the agent's business (the core imports no simulator): an agent that can render offers the
 :class:`~synbench.capabilities.RenderEnv` capability by defining ``make_render_env(params, *, width,

@@ -3,7 +3,7 @@
 The plan comes from :mod:`synbench.planning` (``synbench run``, ``evaluate`` and ``robustness`` alike);
 :func:`run_suite` plans and executes a suite in one call. The process that calls :func:`execute` is the
 store's only writer: the executor brings every cell's messages back to it, and its main thread writes them
-(:class:`synbench.recorder.RunRecorder`).
+(:class:`synbench.execution.recorder.RunRecorder`).
 """
 
 from __future__ import annotations
@@ -17,16 +17,16 @@ from pathlib import Path
 from typing import Any
 
 from synbench import provenance
-from synbench.cell_group import CellGroup, group_jobs, item_messages, run_item
-from synbench.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
-from synbench.cells import variability_setting
 from synbench.config.suite import Suite
-from synbench.executors import AUTO, AttemptLost
+from synbench.execution.cell_group import CellGroup, group_jobs, item_messages, run_item
+from synbench.execution.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
+from synbench.execution.cells import variability_setting
+from synbench.execution.executors import AUTO, AttemptLost
+from synbench.execution.recorder import CellState, Progress, RecorderSet, RunRecorder
 from synbench.planning.plan import Plan
 from synbench.planning.resources import Resources, algorithm_threads, decide_resources
 from synbench.planning.run import plan_run
 from synbench.plugins import Plugins, create_plugin_manager
-from synbench.recorder import CellState, Progress, RecorderSet, RunRecorder
 from synbench.store import StoreWriter, check_output_dir, exclusive_run
 from synbench.synergy_analysis import SYNERGY_METRICS
 from synbench.tensorboard_log import TensorBoardLog
@@ -70,13 +70,13 @@ def execute(
     Args:
         plan: from :func:`synbench.planning.plan_run` or :func:`synbench.planning.plan_evaluation`.
         workers: cells run at once, or ``"auto"``: min(cores, cells to run) (the CLI's default); see
-            :func:`synbench.executors.worker_plan`. Ignored when ``resources`` is given.
+            :func:`synbench.execution.executors.worker_plan`. Ignored when ``resources`` is given.
         executor: the registered executor to use.
         plugins: the loaded plugins; workers rebuild exactly this set from ``plugins.selection``.
         on_progress: called about once per second with a :class:`Progress`.
         save_models: ``False``: no model files at all (as ``keep_models="none"``).
         threads: torch/JAX threads of every cell; ``None`` (the default): each algorithm's preferred
-            count, capped at the cores per busy worker (:func:`synbench.executors.cell_threads`).
+            count, capped at the cores per busy worker (:func:`synbench.execution.executors.cell_threads`).
             Ignored when ``resources`` is given.
         keep_models: ``"all"``, ``"last"`` or ``"none"`` for every cell; ``None``: each cell's
             ``training.keep_models`` from the suite.
@@ -197,8 +197,8 @@ def execute_together(
 
     ``synbench robustness``: a plan per protocol, each into its own results directory. The plans' cells
     that evaluate the same model files (or controller) with the same threads run in one worker
-    (:class:`synbench.cell_group.CellGroup`: each model read once, alike rollouts collected once), and
-    every message is written into its own plan's store by this process, so each store ends exactly as
+    (:class:`synbench.execution.cell_group.CellGroup`: each model read once, alike rollouts collected once),
+    and every message is written into its own plan's store by this process, so each store ends exactly as
     :func:`execute` of its plan alone would leave it (apart from timings).
 
     Args:

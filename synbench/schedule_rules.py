@@ -1,7 +1,7 @@
 """The guarantees of a checkpoint schedule, which every algorithm may rely on (re-exported by synbench.api).
 
 Pure: the standard library only, below every module that hands out or receives a schedule
-(``synbench.api.TrainContext``, ``synbench.cell.Schedule``).
+(``synbench.api.TrainContext``, ``synbench.execution.cell.Schedule``).
 """
 
 from __future__ import annotations

@@ -20,8 +20,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from synbench.cell import Cell
 from synbench.errors import SynbenchError, did_you_mean
+from synbench.execution.cell import Cell
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -149,7 +149,7 @@ def select_cells(cells: Sequence[Cell], only: Sequence[str] | Sequence[Selector]
     """The cells that match every selector (all of them without selectors), in suite order.
 
     Args:
-        cells: the suite's cells (:func:`synbench.cells.expand_cells`).
+        cells: the suite's cells (:func:`synbench.execution.cells.expand_cells`).
         only: ``KEY=V1,V2`` strings (``--only``) or parsed :class:`Selector` objects.
 
     Raises:

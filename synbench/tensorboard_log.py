@@ -31,7 +31,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from synbench.cell import Cell
+from synbench.execution.cell import Cell
 from synbench.store import CheckpointRecord
 from synbench.store.files import check_output_dir, file_error
 

@@ -3,7 +3,7 @@
 Used only when a run logs (``synbench run --tensorboard`` / ``--log-dir``; ``CellJob.log_training``).
 :class:`TrainingLog` collects ``(tag, env step, value)`` entries in the worker; the cell runner sends the
 entries gathered since the previous checkpoint with that checkpoint's
-:class:`~synbench.cell_messages.CheckpointDone` (``training``), so they reach the driver — and its
+:class:`~synbench.execution.cell_messages.CheckpointDone` (``training``), so they reach the driver — and its
 TensorBoard event files — the way every other result does, with no storage shared with the worker.
 
 Two sources:

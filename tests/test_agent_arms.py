@@ -309,7 +309,7 @@ def test_arms_offer_the_fingertip_its_target_and_the_task_jacobian(make, axes):
 
 
 def test_the_collector_records_the_capability_signals_at_the_state_after_each_step():
-    from synbench.collector import RolloutCollector
+    from synbench.execution.collector import RolloutCollector
     from synbench.testing import ScriptedPolicy
 
     env = Arm2DLineEnv(4)

@@ -69,7 +69,7 @@ def test_the_gains_fit_the_weak_actuators_as_the_page_states(example):
     """docs/plugins.md "Controller gains": 3 rollouts × 500 steps from reset seeds 0-2."""
     from synbench_pd.controller import PDPolicy
 
-    from synbench.collector import RolloutCollector
+    from synbench.execution.collector import RolloutCollector
     from synbench.metrics.energy import rms_error, work_from_steps
 
     collector = RolloutCollector(example.PlanarArm().make_env({}), rollouts=3, steps=500, seed=0, dt=0.02)

@@ -729,7 +729,7 @@ class FakeRay(types.ModuleType):
 
 @pytest.mark.parametrize("already_running", [False, True])
 def test_ray_tasks_are_cancelled_on_interrupt_and_a_started_ray_is_shut_down(already_running, monkeypatch):
-    from synbench.ray_executor import RayExecutor
+    from synbench.execution.ray_executor import RayExecutor
 
     ray = FakeRay()
     ray.initialized = already_running
@@ -743,8 +743,8 @@ def test_ray_tasks_are_cancelled_on_interrupt_and_a_started_ray_is_shut_down(alr
 
 
 def test_stop_all_cancels_the_tasks_of_a_map_in_flight(monkeypatch):
-    from synbench import executors
-    from synbench.ray_executor import RayExecutor
+    from synbench.execution import executors
+    from synbench.execution.ray_executor import RayExecutor
 
     ray = FakeRay()
     ray.wait = lambda pending, num_returns=1: (executors.stop_all(), (pending[:1], pending[1:]))[1]

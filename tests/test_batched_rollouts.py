@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synbench.collector import RolloutCollector
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import create_plugin_manager
 from synbench.testing import FakeAgent
 

@@ -29,10 +29,10 @@ from synbench import (
     require,
 )
 from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS
-from synbench.cells import _located, id_hyperparameters
 from synbench.checkpoint_context import CheckpointContext
-from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
+from synbench.execution.cells import _located, id_hyperparameters
+from synbench.execution.collector import RolloutCollector
 from synbench.rollout import NOT_SIGNALS
 from synbench.signals import BY_NAME, MAY_BE_UNAVAILABLE, SIGNALS, markdown_table
 from synbench.standard_metrics import (

@@ -1,4 +1,5 @@
-"""The robustness grid's cells evaluated together (synbench.cell_group): each one's numbers as if alone.
+"""The robustness grid's cells evaluated together (synbench.execution.cell_group): each one's numbers as if
+alone.
 
 On the fake agent (no simulator) with a fake controller, so every grid runs in seconds: a group stores
 exactly what each of its cells stores when evaluated on its own, collects alike rollouts once, and a cell
@@ -17,10 +18,10 @@ import pytest
 from conftest import make_plugin_dist
 from store_contents import first_difference, store_contents
 
-from synbench.cell_group import CellGroup, cell_group_messages, group_jobs, group_key
-from synbench.cell_messages import CellFailed, CellFinished, CellStarted, CheckpointDone
-from synbench.cell_runner import CellJob, cell_messages
-from synbench.collector import RolloutCollector
+from synbench.execution.cell_group import CellGroup, cell_group_messages, group_jobs, group_key
+from synbench.execution.cell_messages import CellFailed, CellFinished, CellStarted, CheckpointDone
+from synbench.execution.cell_runner import CellJob, cell_messages
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import load_plugins
 from synbench.robustness import DEFAULT_GRID, robustness_table
 from synbench.runner import execute, plan_run

@@ -1,5 +1,5 @@
 """`synbench evaluate` names and describes its cells as `synbench run` does: the agent's id parameters
-(``synbench.cell.id_parameters``) in the id, its posture joints in the cell.
+(``synbench.execution.cell.id_parameters``) in the id, its posture joints in the cell.
 
 One real, tiny SB3 SAC run on Gymnasium's Hopper (the `gymnasium` agent, whose parameters gained
 ``performance`` and ``posture_joints`` after evaluation stores were kept), planned and evaluated for real.
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from synbench.cell import cell_id, evaluation_payload, id_hyperparameters
+from synbench.execution.cell import cell_id, evaluation_payload, id_hyperparameters
 from synbench.planning import EvaluateOptions, plan_evaluation
 from synbench.plugins import load_plugins
 from synbench.runner import execute

@@ -19,8 +19,8 @@ import pytest
 from conftest import REPO, run_cli
 from golden_sets import kind_name, legacy_sets, machine_kind, numbers_like, recorded_kinds, smoke_command
 
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite, read_toml
+from synbench.execution.cells import expand_cells
 from synbench.leaderboard import build_report
 from synbench.plugins import create_plugin_manager
 from synbench.store import SCHEMA_VERSION, Store

@@ -8,7 +8,7 @@ import pytest
 
 from synbench import ActuatedJoints, InvalidParameterError, MujocoModel, capabilities_of
 from synbench.checkpoint_context import CheckpointContext
-from synbench.collector import RolloutCollector
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import load_plugins
 from synbench.standard_metrics import Energy, EnergyRef, Performance
 from synbench.synergy_analysis import analyse_synergy

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 from conftest import REPO, run_cli
 
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite
+from synbench.execution.cells import expand_cells
 from synbench.plugins import load_plugins
 from synbench.store import Store
 

@@ -18,10 +18,10 @@ pytest.importorskip(
 )
 
 from synbench import InvalidParameterError, WindowSpec
-from synbench.cells import expand_cells
 from synbench.checkpoint_context import CheckpointContext
-from synbench.collector import RolloutCollector
 from synbench.config.suite import load_suite
+from synbench.execution.cells import expand_cells
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import load_plugins
 from synbench.posture_metrics import POSTURE_METRICS
 from synbench.testing import check_agent

@@ -11,9 +11,9 @@ import json
 import pytest
 from conftest import REPO, run_cli
 
-from synbench.cells import expand_cells
 from synbench.config.suite import parse_suite
 from synbench.errors import SuiteError, SynbenchError
+from synbench.execution.cells import expand_cells
 from synbench.plugins import create_plugin_manager
 from synbench.selection import select_cells
 

@@ -9,10 +9,10 @@ import types
 import pytest
 from conftest import REPO
 
-from synbench.cell_messages import CellFailed, CellFinished, CellStarted, CheckpointDone
-from synbench.executors import AttemptLost, LocalExecutor
+from synbench.execution.cell_messages import CellFailed, CellFinished, CellStarted, CheckpointDone
+from synbench.execution.executors import AttemptLost, LocalExecutor
+from synbench.execution.recorder import NO_RESULT, RunRecorder
 from synbench.plugins import load_plugins
-from synbench.recorder import NO_RESULT, RunRecorder
 from synbench.runner import execute, plan_run
 from synbench.store import CheckpointRecord, Store, StoreWriter
 
@@ -188,7 +188,7 @@ class StreamingFakeRay(types.ModuleType):
 
 
 def test_a_lost_ray_attempt_is_rerun_from_the_start_up_to_max_attempts(monkeypatch):
-    from synbench.ray_executor import MAX_ATTEMPTS, RayExecutor
+    from synbench.execution.ray_executor import MAX_ATTEMPTS, RayExecutor
 
     lost = FakeRayError("NodeDiedError: the node running the task died")
     ray = StreamingFakeRay(
@@ -217,7 +217,7 @@ def test_a_lost_ray_attempt_is_rerun_from_the_start_up_to_max_attempts(monkeypat
 
 def test_the_docs_state_the_retry_and_connection_limits_the_code_has():
     from synbench.errors import ExecutorUnavailable
-    from synbench.ray_executor import CONNECT_TIMEOUT_SECONDS, MAX_ATTEMPTS, check_reachable
+    from synbench.execution.ray_executor import CONNECT_TIMEOUT_SECONDS, MAX_ATTEMPTS, check_reachable
 
     scaling = (REPO / "docs" / "scaling.md").read_text(encoding="utf-8")
     results = (REPO / "docs" / "results.md").read_text(encoding="utf-8")

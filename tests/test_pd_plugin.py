@@ -8,7 +8,7 @@ import pytest
 from conftest import report_json, run_cli
 from synbench_pd.controller import JacobianTransposePD, PDPolicy, pd_torque
 
-from synbench.collector import RolloutCollector
+from synbench.execution.collector import RolloutCollector
 from synbench.metrics.energy import rms_error
 from synbench.plugins import load_plugins
 from synbench.testing import check_algorithm

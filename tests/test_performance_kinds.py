@@ -13,7 +13,7 @@ import pytest
 
 from synbench import AgentInfo, RolloutBatch, WindowSpec
 from synbench.checkpoint_context import CheckpointContext
-from synbench.collector import RolloutCollector
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import create_plugin_manager, load_plugins
 from synbench.standard_metrics import EEIndex, Performance, PerformanceEnergy
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 from conftest import REPO
 
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite
 from synbench.errors import SynbenchError
-from synbench.executors import available_cores
+from synbench.execution.cells import expand_cells
+from synbench.execution.executors import available_cores
 from synbench.planning.cost import (
     CONFIRM_ABOVE_HOURS,
     RATES_FILE,

@@ -114,7 +114,7 @@ def test_a_profile_schedule_replaces_the_suites_schedule_of_the_other_kind():
 
 @pytest.mark.parametrize("path", sorted((REPO / "suites").glob("*.toml")), ids=lambda p: p.name)
 def test_every_standard_suite_validates_under_every_profile(path):
-    from synbench.cells import expand_cells
+    from synbench.execution.cells import expand_cells
     from synbench.plugins import load_plugins
 
     base = load_suite(path)
@@ -188,7 +188,7 @@ steps = 50
     ],
 )
 def test_an_error_in_a_nested_value_names_its_full_key_path(tmp_path, agent, params, hyper, path):
-    from synbench.cells import expand_cells
+    from synbench.execution.cells import expand_cells
     from synbench.plugins import load_plugins
 
     suite_file = tmp_path / "nested.toml"

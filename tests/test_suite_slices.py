@@ -7,9 +7,9 @@ import copy
 import pytest
 from conftest import REPO
 
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite, parse_suite
 from synbench.errors import SuiteError, SynbenchError
+from synbench.execution.cells import expand_cells
 from synbench.plugins import create_plugin_manager
 from synbench.selection import parse_selector, select_cells
 

@@ -11,7 +11,7 @@ from conftest import REPO, SYNBENCH
 
 from synbench.config.suite import load_suite
 from synbench.errors import PluginError, SuiteError
-from synbench.executors import (
+from synbench.execution.executors import (
     WorkerPlan,
     available_cores,
     cell_threads,
@@ -270,8 +270,8 @@ def _progress(cells: dict[str, CellState], finished=(), elapsed=10.0) -> Progres
 
 
 def test_progress_lines_are_rate_limited_per_cell_and_every_end_gets_one():
-    from synbench.cell_runner import CellOutcome
     from synbench.cli.run import ProgressLines
+    from synbench.execution.cell_runner import CellOutcome
 
     now = [0.0]
     lines: list[str] = []

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from synbench import NO_VARIABILITY, StartSpread, Variability, capabilities_of
-from synbench.cells import expand_cells
-from synbench.collector import RolloutCollector
 from synbench.config.suite import parse_suite
 from synbench.errors import SuiteError, SynbenchError
+from synbench.execution.cells import expand_cells
+from synbench.execution.collector import RolloutCollector
 from synbench.plugins import create_plugin_manager
 from synbench.variability import noisy_action, rollout_generator, signal_noisy_action
 

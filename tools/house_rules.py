@@ -204,7 +204,7 @@ COMPONENTS = {
     "synbench.config.suite_profiles": "synbench.config.suite",
     "synbench.config.suite_errors": "synbench.config.suite",
     "synbench.config.agent_configurations": "synbench.config.suite",
-    "synbench.cell_schedules": "synbench.cells",
+    "synbench.execution.cell_schedules": "synbench.execution.cells",
 }
 """Modules counted as one component in the hand-offs (one concern split into files for size)."""
 

@@ -130,7 +130,7 @@ def _stop_after_interrupt(code: int = 130, what: str = "interrupted") -> None:
     import multiprocessing.resource_tracker
     import os
 
-    from synbench.executors import stop_all
+    from synbench.execution.executors import stop_all
 
     stop_all()  # Ray tasks do not die with this process: cancel them
     for child in multiprocessing.active_children():

@@ -13,10 +13,10 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from synbench.cell_runner import CellOutcome
 from synbench.cli.help_text import Command
 from synbench.cli.run import _workers_option
-from synbench.executors import AUTO
+from synbench.execution.cell_runner import CellOutcome
+from synbench.execution.executors import AUTO
 from synbench.runner import Progress as RunProgress
 
 

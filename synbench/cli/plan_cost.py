@@ -40,8 +40,8 @@ def profile_costs(
     speed: float,
 ) -> dict[str, Cost]:
     """Each profile of the suite at the same slice (``--algo``, ``--seeds``, ``--only``): its whole cost."""
-    from synbench.cells import expand_cells
     from synbench.config.suite import load_suite, with_seed_count
+    from synbench.execution.cells import expand_cells
     from synbench.selection import select_cells
 
     costs = {}

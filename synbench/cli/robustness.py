@@ -4,8 +4,8 @@ Each protocol of the grid (:data:`synbench.robustness.DEFAULT_GRID`, or the ``--
 from it) is one ``synbench evaluate STORE --set evaluation.…`` into ``DIR/<protocol>`` (no retraining; a
 protocol the store was itself evaluated with reuses the store). The protocols are evaluated together:
 the protocols of one kept cell run in one worker, which reads each model file once per checkpoint and
-collects alike rollouts once (:mod:`synbench.cell_group`), each protocol's store exactly what its own
-``synbench evaluate`` would write. Then every claim of the reports (each trend along a sweep, each
+collects alike rollouts once (:mod:`synbench.execution.cell_group`), each protocol's store exactly what its
+own ``synbench evaluate`` would write. Then every claim of the reports (each trend along a sweep, each
 comparison between algorithms on a leaderboard column) is shown with its sign and adjusted p under each
 protocol and its verdict, and written to ``DIR/robustness.json``. Re-running the same command skips the
 protocols' finished cells.
@@ -25,7 +25,7 @@ from rich.table import Table
 from synbench.cli.blocks import plain
 from synbench.cli.help_text import Command
 from synbench.cli.run import _workers_option
-from synbench.executors import AUTO
+from synbench.execution.executors import AUTO
 
 if TYPE_CHECKING:  # pragma: no cover
     from synbench.robustness import Protocol

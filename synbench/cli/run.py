@@ -13,10 +13,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.text import Text
 
-from synbench.cell_runner import CellOutcome
 from synbench.cli.help_text import Command
 from synbench.errors import SynbenchError
-from synbench.executors import AUTO
+from synbench.execution.cell_runner import CellOutcome
+from synbench.execution.executors import AUTO
 from synbench.planning import Plan, Resources, decide_resources, plan_run
 from synbench.runner import KEEP_MODELS, execute
 from synbench.runner import Progress as RunProgress

@@ -50,10 +50,10 @@ def validate(
 
     Each profile's line is followed by its predicted cost on this machine with --workers auto.
     """
-    from synbench.cells import expand_cells, variability_setting
     from synbench.cli.plugins import warn_broken_plugins
     from synbench.config.suite import load_suite
-    from synbench.executors import available_cores
+    from synbench.execution.cells import expand_cells, variability_setting
+    from synbench.execution.executors import available_cores
     from synbench.planning.cost import machine_speed
     from synbench.plugins import load_plugins
     from synbench.selection import select_cells

@@ -1,6 +1,6 @@
 """A suite's agent configurations: each ``[[agents]]`` entry, or each value of its sweep.
 
-:func:`synbench.cells.expand_cells` expands every configuration into cells (× algorithm × seed); a
+:func:`synbench.execution.cells.expand_cells` expands every configuration into cells (× algorithm × seed); a
 hyperparameter sweep's configurations carry their own hyperparameters and run their algorithm only.
 Re-exported by :mod:`synbench.config.suite`; import them from there.
 """

@@ -2,9 +2,9 @@
 
 A suite's ``sweep = { hyperparameter = "<algorithm>.<name>", values = [...] }`` (docs/suites.md, "Sweeps
 over algorithm hyperparameters") makes one :class:`~synbench.config.suite.AgentConfiguration` per value; these
-helpers of :func:`synbench.cells.expand_cells` say which algorithms it runs, resolve its hyperparameters
-with the location of every refusal, and run an algorithm's optional ``check_hyperparameters`` on a
-configuration's env.
+helpers of :func:`synbench.execution.cells.expand_cells` say which algorithms it runs, resolve its
+hyperparameters with the location of every refusal, and run an algorithm's optional ``check_hyperparameters``
+on a configuration's env.
 """
 
 from __future__ import annotations

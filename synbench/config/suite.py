@@ -5,7 +5,7 @@ types without any plugin: :func:`load_suite` reads a file, lays the chosen profi
 (:mod:`synbench.config.suite_profiles`, by the one overlay rule of :mod:`synbench.config.overlay`)
 and validates the result against the schema (:mod:`synbench.config.suite_model`, re-exported here),
 every error one line naming the key path (:mod:`synbench.config.suite_errors`); stage 2
-(:func:`synbench.cells.expand_cells`) resolves agent and algorithm names and parameters against the
+(:func:`synbench.execution.cells.expand_cells`) resolves agent and algorithm names and parameters against the
 loaded plugins.
 """
 

@@ -2,7 +2,8 @@
 
 :mod:`synbench.config.suite` reads a file into these models (profiles laid over by the one overlay rule) and
 re-exports them; import them from there. Validation here is structural (types, ranges, keys); names and
-parameters are resolved against the plugins when a suite is expanded (:func:`synbench.cells.expand_cells`).
+parameters are resolved against the plugins when a suite is expanded
+(:func:`synbench.execution.cells.expand_cells`).
 """
 
 from __future__ import annotations

@@ -2,14 +2,14 @@
 
 Every command that runs cells ends in one :class:`Plan` and one :class:`Resources`:
 
-- ``synbench run`` → :func:`plan_run` (a suite file expanded into cells, :mod:`synbench.cells`);
+- ``synbench run`` → :func:`plan_run` (a suite file expanded into cells, :mod:`synbench.execution.cells`);
 - ``synbench evaluate`` and ``synbench robustness`` → :func:`plan_evaluation` (model files resolved into
   cells, :mod:`synbench.planning.evaluate`);
 - both → :func:`plan_cells` (the results directory checked, done cells skipped) and
   :func:`decide_resources` (workers and each algorithm's threads);
 
 then the command prints :meth:`Plan.line` and hands both to :func:`synbench.runner.execute`. The cell type
-and its id rule are below this package (:mod:`synbench.cell`): workers never import the planner.
+and its id rule are below this package (:mod:`synbench.execution.cell`): workers never import the planner.
 """
 
 from __future__ import annotations

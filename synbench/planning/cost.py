@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from synbench.cell import Cell
 from synbench.errors import SynbenchError
+from synbench.execution.cell import Cell
 
 RATES_FILE = Path(__file__).with_name("throughput.json")
 """The measured rates (``benchmarks/bench_throughput.py --output`` writes here)."""

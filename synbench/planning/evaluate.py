@@ -7,7 +7,7 @@ The Python API behind the command: :func:`plan_evaluation` finds the runs behind
 :class:`~synbench.planning.Plan` whose cells carry their model files (``Cell.evaluated``), through the one
 :func:`~synbench.planning.plan_cells`. :func:`synbench.runner.execute` then runs them exactly as it runs
 trained cells: the same collector, metrics and store schema, a checkpoint per model file in training order
-(:class:`synbench.cell_runner.CellRunner`).
+(:class:`synbench.execution.cell_runner.CellRunner`).
 
 An evaluated cell's id hashes what it measures: the agent configuration, the algorithm and its
 hyperparameters, the seed, the ``[evaluation]`` table and the SHA-256 of every model file, so it never
@@ -21,12 +21,19 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from synbench.cell import Cell, Schedule, cell_id, evaluation_payload, id_hyperparameters, id_parameters
-from synbench.cells import check_configuration, configure_agent
 from synbench.config.overlay import overlay
 from synbench.config.suite import Suite, load_suite, parse_suite
 from synbench.config.toml_values import same_value
 from synbench.errors import SynbenchError
+from synbench.execution.cell import (
+    Cell,
+    Schedule,
+    cell_id,
+    evaluation_payload,
+    id_hyperparameters,
+    id_parameters,
+)
+from synbench.execution.cells import check_configuration, configure_agent
 from synbench.model_files import load_checked, sha256_of
 from synbench.model_sources import SourceRun, find_runs, step_from_name
 from synbench.planning.evaluate_inputs import (
@@ -224,7 +231,7 @@ def _cell(
     else:
         evaluated["checkpoints"] = checkpoints
     assert c.seed is not None
-    payload = evaluation_payload(  # hashed as synbench run's cells hash them (synbench.cells)
+    payload = evaluation_payload(  # hashed as synbench run's cells hash them (synbench.execution.cells)
         c.agent,
         id_parameters(agent, params),
         c.algorithm,

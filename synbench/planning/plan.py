@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from synbench.cell import Cell
 from synbench.config.suite import Suite
+from synbench.execution.cell import Cell
 from synbench.store import Store, check_output_dir
 
 PlanKind = Literal["run", "evaluate"]

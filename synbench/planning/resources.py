@@ -2,8 +2,9 @@
 
 ``synbench run``, ``synbench evaluate`` and ``synbench robustness`` all end in :func:`decide_resources`,
 print its :meth:`Resources.text` and hand the same :class:`Resources` to :func:`synbench.runner.execute`,
-so the plan line says exactly what runs. The rules themselves are :func:`synbench.executors.worker_plan`
-(workers) and :func:`synbench.executors.cell_threads` (each algorithm's threads).
+so the plan line says exactly what runs. The rules themselves are
+:func:`synbench.execution.executors.worker_plan` (workers) and
+:func:`synbench.execution.executors.cell_threads` (each algorithm's threads).
 """
 
 from __future__ import annotations
@@ -12,9 +13,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from synbench.cell import Cell
-from synbench.executors import AUTO, WorkerPlan, available_cores, cell_threads, oversubscribed, worker_plan
-from synbench.executors import preferred_threads as _preferred_threads
+from synbench.execution.cell import Cell
+from synbench.execution.executors import (
+    AUTO,
+    WorkerPlan,
+    available_cores,
+    cell_threads,
+    oversubscribed,
+    worker_plan,
+)
+from synbench.execution.executors import preferred_threads as _preferred_threads
 
 if TYPE_CHECKING:  # pragma: no cover
     from synbench.plugins import Plugins
@@ -28,7 +36,7 @@ class Resources:
         requested: ``--workers`` as given: ``"auto"`` or a number.
         workers: processes that run cells at once.
         threads: CPU (torch/JAX) threads of each algorithm's cells.
-        cores: the cores this process may use (:func:`synbench.executors.available_cores`).
+        cores: the cores this process may use (:func:`synbench.execution.executors.available_cores`).
         cells: cells to run.
         threads_given: whether ``--threads`` chose the threads (else each algorithm's preference).
     """
@@ -88,7 +96,7 @@ def decide_resources(
         workers: ``"auto"`` (min(cores, cells)) or a number >= 1.
         threads: ``--threads`` for every cell, or ``None``: each algorithm's preference, capped at the
             cores per busy worker.
-        cores: the cores to plan for (default: :func:`synbench.executors.available_cores`).
+        cores: the cores to plan for (default: :func:`synbench.execution.executors.available_cores`).
 
     Raises:
         ValueError: an invalid ``workers`` or ``threads``.
@@ -116,7 +124,7 @@ def algorithm_threads(
     """The CPU threads of each algorithm's cells in a run of ``cells`` on ``workers`` workers.
 
     ``threads`` for all when given; else each algorithm's ``preferred_threads`` capped at the cores per
-    busy worker (:func:`synbench.executors.cell_threads`).
+    busy worker (:func:`synbench.execution.executors.cell_threads`).
 
     Raises:
         PluginError: an algorithm declares an invalid ``preferred_threads``.

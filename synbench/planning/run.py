@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from synbench.cells import expand_cells
 from synbench.config.suite import load_suite, with_seed_count
+from synbench.execution.cells import expand_cells
 from synbench.planning.plan import Plan, plan_cells
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.selection import select_cells

@@ -1,8 +1,8 @@
 """Writing a results store: the one writer, owned by the ``synbench run`` process (the driver).
 
 Workers never open the store: a cell's checkpoints, with their rollout and model files, come to the
-driver as messages (:mod:`synbench.cell_messages`), and :class:`StoreWriter` writes them. Every write is
-one transaction (files: a temp file + rename, before the row that names them), and a cell is marked
+driver as messages (:mod:`synbench.execution.cell_messages`), and :class:`StoreWriter` writes them. Every
+write is one transaction (files: a temp file + rename, before the row that names them), and a cell is marked
 ``done`` only in the transaction that writes its run-level metrics, so an interrupted run never leaves a
 half-finished cell that looks finished, nor a checkpoint row whose files are missing.
 """

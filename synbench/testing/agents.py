@@ -20,9 +20,9 @@ from synbench.api import (
     resolve_parameters,
 )
 from synbench.capabilities import capabilities_of
-from synbench.cells import episode_limit
 from synbench.deprecation import warn_deprecated
 from synbench.errors import InvalidParameterError
+from synbench.execution.cells import episode_limit
 from synbench.signals import BY_NAME
 
 

@@ -12,8 +12,8 @@ differ only in their ``[evaluation]`` settings, so a :class:`CellGroup` runs the
 - cells whose collectors are configured alike (rollouts, steps, seed, variability, lockstep: protocols
   that differ only in ``align``) share one collection, each cell getting its own copy of the rollouts;
 - each cell's analysis, metrics, synergy set and messages are its own, from its own rollouts
-  (:meth:`synbench.cell_runner.CellRunner.on_checkpoint`), so every number is the one that cell's own
-  evaluation stores.
+  (:meth:`synbench.execution.cell_runner.CellRunner.on_checkpoint`), so every number is the one that cell's
+  own evaluation stores.
 
 No policy call spans two rollout configurations: a network's batched forward pass rounds differently from
 single-row calls (measured for SB3 SAC: up to 7e-7 in the actions), and every number must be the one a
@@ -38,10 +38,10 @@ from pathlib import Path
 from typing import Any
 
 from synbench.api import Policy
-from synbench.cell_messages import CellFailed, CellMessage, CellStarted
-from synbench.cell_runner import CellJob, CellRunner, Collected, Emit, run_cell
-from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
+from synbench.execution.cell_messages import CellFailed, CellMessage, CellStarted
+from synbench.execution.cell_runner import CellJob, CellRunner, Collected, Emit, run_cell
+from synbench.execution.collector import RolloutCollector
 
 
 @dataclass(frozen=True)
@@ -106,7 +106,7 @@ def group_jobs(jobs: list[CellJob]) -> list[CellGroup]:
 def run_cell_group(group: CellGroup, emit: Emit) -> None:
     """Entry point of a worker: run every cell of ``group``, handing each of their messages to ``emit``.
 
-    A group of one cell is :func:`synbench.cell_runner.run_cell`. Otherwise each cell emits what
+    A group of one cell is :func:`synbench.execution.cell_runner.run_cell`. Otherwise each cell emits what
     ``run_cell`` would (:class:`CellStarted` first, all of them at once here, then its checkpoints, then
     its end); never raises for a failed cell.
     """
@@ -134,7 +134,7 @@ def cell_group_messages(group: CellGroup) -> list[CellMessage]:
 
 
 def run_item(item: CellJob | CellGroup, emit: Emit) -> None:
-    """:func:`run_cell_group` of a group, :func:`~synbench.cell_runner.run_cell` of a single job."""
+    """:func:`run_cell_group` of a group, :func:`~synbench.execution.cell_runner.run_cell` of a single job."""
     if isinstance(item, CellGroup):
         run_cell_group(item, emit)
     else:

@@ -1,7 +1,7 @@
 """The unit of work, a cell (agent configuration × algorithm × seed), and the rule that names it.
 
 Low in the import order on purpose: the planner (:mod:`synbench.planning`) makes cells, workers
-(:mod:`synbench.cell_runner`) run them, and neither needs the other for it. A cell's id is
+(:mod:`synbench.execution.cell_runner`) run them, and neither needs the other for it. A cell's id is
 ``<label>-<algorithm>-s<seed>-<hash>``, the hash over what the cell measures: :func:`training_payload`
 for a cell that trains, :func:`evaluation_payload` for one of ``synbench evaluate``. Keys added after
 results were stored enter the hash only away from their defaults (:data:`ADDED_EVALUATION_KEYS`,

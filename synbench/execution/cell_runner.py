@@ -2,8 +2,8 @@
 
 The cell runner imports only the core and reaches agents, algorithms and metrics through the plugin
 registries, which a worker rebuilds from the job's :class:`~synbench.plugins.PluginSelection`. It never
-opens the results store: everything a cell produces leaves it as :mod:`synbench.cell_messages`, handed
-to the ``emit`` callback as soon as it exists (the executor carries them to the driver, which writes
+opens the results store: everything a cell produces leaves it as :mod:`synbench.execution.cell_messages`,
+handed to the ``emit`` callback as soon as it exists (the executor carries them to the driver, which writes
 them). A worker needs no access to ``--out``; its scratch files live in a temporary directory of its own
 machine, removed when the cell ends.
 
@@ -27,11 +27,17 @@ from pathlib import Path
 from typing import Any
 
 from synbench.api import Policy, TrainContext
-from synbench.cell import Cell
-from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
 from synbench.checkpoint_context import CheckpointContext, measure
-from synbench.collector import RolloutCollector
 from synbench.errors import SynbenchError
+from synbench.execution.cell import Cell
+from synbench.execution.cell_messages import (
+    CellFailed,
+    CellFinished,
+    CellMessage,
+    CellStarted,
+    CheckpointDone,
+)
+from synbench.execution.collector import RolloutCollector
 from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
 from synbench.rollout import RolloutBatch
@@ -80,7 +86,7 @@ class CellJob:
 
 @dataclass(frozen=True)
 class Collected:
-    """One checkpoint's rollouts, collected for a cell by someone else (:mod:`synbench.cell_group`).
+    """One checkpoint's rollouts, collected for a cell by someone else (:mod:`synbench.execution.cell_group`).
 
     Attributes:
         batch: the rollouts (this cell's own copy: its metrics may read it as they like).
@@ -266,9 +272,9 @@ class CellRunner:
         """Collect rollouts, compute every metric and emit the checkpoint with its files.
 
         ``collected``: this checkpoint's rollouts, collected already (by a collector configured as this
-        cell's, from a policy equal to ``policy``: :mod:`synbench.cell_group`), in place of collecting them.
-        The checkpoint's ``train_seconds`` is the wall time from the end of the previous checkpoint's
-        evaluation (or the start of training) to this call; ``None`` for model files evaluated by
+        cell's, from a policy equal to ``policy``: :mod:`synbench.execution.cell_group`), in place of
+        collecting them. The checkpoint's ``train_seconds`` is the wall time from the end of the previous
+        checkpoint's evaluation (or the start of training) to this call; ``None`` for model files evaluated by
         ``synbench evaluate``, which trained elsewhere.
         """
         started = time.perf_counter()

@@ -15,7 +15,7 @@ Faults. The tasks run with ``max_retries=0`` and this executor retries a lost ce
 start: Ray's own retry of a streaming generator replays it and hands on only the items past those
 already consumed, which splices two trainings of one cell whenever training is not bit-for-bit
 deterministic (another node's CPU). A cell whose worker or node died (or whose result object was lost)
-is reported as :class:`~synbench.executors.AttemptLost`, cancelled, and submitted again, up to
+is reported as :class:`~synbench.execution.executors.AttemptLost`, cancelled, and submitted again, up to
 :data:`MAX_ATTEMPTS` attempts; its next attempt's ``CellStarted`` discards what the lost one stored. A
 task whose code raised (not a lost worker) fails its cell without a retry.
 
@@ -38,7 +38,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from synbench.errors import DependencyNotInstalled, ExecutorUnavailable
-from synbench.executors import AttemptLost, Deliver, register_stopper
+from synbench.execution.executors import AttemptLost, Deliver, register_stopper
 
 MAX_ATTEMPTS = 3
 """Attempts of one cell when its worker or node is lost (as Ray's default ``max_retries=3`` allows 4)."""
@@ -140,9 +140,9 @@ class RayExecutor:
     """Runs cells as Ray tasks, on a local Ray instance or the cluster named by ``RAY_ADDRESS``.
 
     At most ``workers`` cells are in flight at once. On an interrupt (Ctrl-C, SIGTERM:
-    :func:`synbench.executors.stop_all`), an error or an early close, every task in flight is cancelled
-    with ``ray.cancel(force=True)``, and a Ray instance that this executor started is shut down. Needs
-    the ``ray`` extra: ``pip install "synbench[ray]"``.
+    :func:`synbench.execution.executors.stop_all`), an error or an early close, every task in flight is
+    cancelled with ``ray.cancel(force=True)``, and a Ray instance that this executor started is shut down.
+    Needs the ``ray`` extra: ``pip install "synbench[ray]"``.
     """
 
     name = "ray"

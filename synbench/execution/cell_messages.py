@@ -2,7 +2,8 @@
 
 A worker — this process, a pool process or a Ray task on another machine — never opens the results
 store. It emits these messages as it goes; the driver (the ``synbench run`` process) writes them
-(:class:`synbench.recorder.RunRecorder`). Every message is small plain data, picklable by any transport.
+(:class:`synbench.execution.recorder.RunRecorder`). Every message is small plain data, picklable by any
+transport.
 
 ``attempt`` is a token drawn afresh each time a cell starts. The driver writes a cell's checkpoints only
 while they belong to the attempt it last saw start, and a new :class:`CellStarted` discards what an

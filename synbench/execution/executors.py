@@ -1,8 +1,8 @@
 """Cell executors: where cells run, and how their messages come back to the driver.
 
 The local executor runs cells in this process or a pool of spawned processes; the Ray executor
-(:mod:`synbench.ray_executor`) runs them as Ray tasks. Both carry every message a cell emits back to the
-``synbench run`` process while the cell runs (:meth:`LocalExecutor.stream`), which alone writes the store.
+(:mod:`synbench.execution.ray_executor`) runs them as Ray tasks. Both carry every message a cell emits back to
+the ``synbench run`` process while the cell runs (:meth:`LocalExecutor.stream`), which alone writes the store.
 
 An executor's contract (``synbench.Executor``, docs/plugins.md) is ``map(function, items, workers)``; the
 optional ``stream(function, items, workers, deliver)`` streams each cell's messages as they are made, and
@@ -186,7 +186,7 @@ class AttemptLost:
     """Told to ``deliver`` when an executor lost the worker running ``item`` (its process or machine died).
 
     Attributes:
-        item: the item (a :class:`synbench.cell_runner.CellJob`).
+        item: the item (a :class:`synbench.execution.cell_runner.CellJob`).
         reason: one line: what was lost.
         retrying: whether the executor runs the item again (from its start).
     """

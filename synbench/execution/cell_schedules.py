@@ -1,7 +1,7 @@
-"""Each algorithm's checkpoint :class:`~synbench.cell.Schedule` on a configuration's training, checked once.
+"""Each algorithm's checkpoint :class:`~synbench.execution.cell.Schedule` on its training, checked once.
 
-:func:`synbench.cells.expand_cells` asks :class:`Schedules` for the schedule of every (algorithm, training
-table, hyperparameters) it expands; the first time, the budget is checked (``steps = 0`` only for an
+:func:`synbench.execution.cells.expand_cells` asks :class:`Schedules` for the schedule of every (algorithm,
+training table, hyperparameters) it expands; the first time, the budget is checked (``steps = 0`` only for an
 algorithm that trains nothing) and so is the algorithm's own ``schedule_problem`` (e.g. PPO's whole
 iterations), each refusal at the key path the user must edit: the suite's ``training`` (or the applied
 profile's), an entry's own ``training``, or a hyperparameter sweep's value.
@@ -14,9 +14,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from synbench.cell import Schedule
 from synbench.config.suite import AgentConfiguration, Suite, Training
 from synbench.errors import SuiteError
+from synbench.execution.cell import Schedule
 
 if TYPE_CHECKING:  # pragma: no cover
     from synbench.plugins import Plugins

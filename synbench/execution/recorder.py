@@ -1,6 +1,6 @@
 """The driver's one writer: every cell's messages into the store, and the run's progress from them.
 
-Executors carry the messages of :mod:`synbench.cell_messages` from wherever cells run to the
+Executors carry the messages of :mod:`synbench.execution.cell_messages` from wherever cells run to the
 ``synbench run`` process; :class:`RunRecorder` writes them through :class:`synbench.store.StoreWriter`
 and keeps what a progress display needs in memory, so nothing polls the database while a run goes on.
 
@@ -9,7 +9,7 @@ Rules that keep the store exact whatever the transport does:
 - a :class:`CellStarted` discards what the cell had stored (an earlier, lost attempt) and makes its
   token the cell's current attempt; messages of any other attempt are dropped;
 - a cell that ended in this run (done or failed) is never started again nor overwritten;
-- a cell the executor gave up on (:class:`synbench.executors.AttemptLost` without a retry), or never
+- a cell the executor gave up on (:class:`synbench.execution.executors.AttemptLost` without a retry), or never
   reported on, is marked failed with the reason.
 """
 
@@ -19,9 +19,15 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from synbench.cell import Cell
-from synbench.cell_messages import CellFailed, CellFinished, CellMessage, CellStarted, CheckpointDone
-from synbench.cell_runner import CellOutcome
+from synbench.execution.cell import Cell
+from synbench.execution.cell_messages import (
+    CellFailed,
+    CellFinished,
+    CellMessage,
+    CellStarted,
+    CheckpointDone,
+)
+from synbench.execution.cell_runner import CellOutcome
 from synbench.store import StoreWriter
 
 NO_RESULT = "the executor ended without this cell's result; re-run the same command to retry it"

@@ -16,17 +16,6 @@ import numpy as np
 
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
-from synbench.cell import (
-    ADDED_EVALUATION_KEYS,
-    Cell,
-    Schedule,
-    cell_id,
-    id_evaluation_table,
-    id_hyperparameters,
-    id_parameters,
-    training_payload,
-)
-from synbench.cell_schedules import Schedules, TrainingPlace
 from synbench.config.algorithm_sweeps import (
     HyperparameterCheck,
     configuration_algorithms,
@@ -36,6 +25,17 @@ from synbench.config.algorithm_sweeps import (
 )
 from synbench.config.suite import AgentConfiguration, Evaluation, Suite, Training, agent_configurations
 from synbench.errors import InvalidParameterError, SuiteError, UnknownNameError, key_suffix
+from synbench.execution.cell import (
+    ADDED_EVALUATION_KEYS,
+    Cell,
+    Schedule,
+    cell_id,
+    id_evaluation_table,
+    id_hyperparameters,
+    id_parameters,
+    training_payload,
+)
+from synbench.execution.cell_schedules import Schedules, TrainingPlace
 from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
 
@@ -59,7 +59,7 @@ __all__ = [
     "variability_setting",
 ]
 
-_cell_id = cell_id  # the name it had before synbench.cell (kept for code that imported it)
+_cell_id = cell_id  # the name it had before synbench.execution.cell (kept for code that imported it)
 
 MAX_CELLS = 100_000
 """Most cells one suite may expand into (configurations × algorithms × seeds), so that a mistyped count
