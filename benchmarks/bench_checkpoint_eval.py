@@ -10,9 +10,9 @@ thread:
   rollout per step — the very calls the collector makes with ``evaluation.batched_rollouts = false``
   (the suites' setting), so the two produce the same actions (checked: ``bare_action_difference``);
 - **synbench**: what :meth:`synbench.execution.cell_runner.CellRunner.on_checkpoint` does for one checkpoint —
-  the collector's rollouts, the :class:`~synbench.checkpoint_context.CheckpointContext`, every metric of the
-  suite, the synergy set (:mod:`synbench.synergy_extraction`, PCA + NMF), the checkpoint's message — and
-  the driver's write of that message (unpickled as the pool transport delivers it, written by a
+  the collector's rollouts, the :class:`~synbench.analysis.checkpoint_context.CheckpointContext`, every metric
+  of the suite, the synergy set (:mod:`synbench.analysis.synergy_extraction`, PCA + NMF), the checkpoint's
+  message — and the driver's write of that message (unpickled as the pool transport delivers it, written by a
   :class:`~synbench.store.StoreWriter` into a temporary store).
 
 Split into exclusive parts (a part's seconds exclude the parts timed inside it): ``rollouts``
@@ -120,16 +120,16 @@ class Parts:
 @contextlib.contextmanager
 def patched(parts: Parts) -> Iterator[None]:
     """Time the evaluation's parts by wrapping them where the cell runner calls them."""
-    import synbench.checkpoint_context
-    import synbench.synergy_extraction
+    import synbench.analysis.checkpoint_context
+    import synbench.analysis.synergy_extraction
+    from synbench.analysis.synergy_extraction import SynergySet
     from synbench.execution.collector import RolloutCollector
     from synbench.rollout import RolloutBatch
-    from synbench.synergy_extraction import SynergySet
 
     patches = [
         (RolloutCollector, "collect", "rollouts"),
-        (synbench.checkpoint_context, "analyse_synergy", "analysis"),
-        (synbench.synergy_extraction, "extract_synergies", "synergy_sets"),
+        (synbench.analysis.checkpoint_context, "analyse_synergy", "analysis"),
+        (synbench.analysis.synergy_extraction, "extract_synergies", "synergy_sets"),
         (RolloutBatch, "to_bytes", "storage"),
         (SynergySet, "to_bytes", "storage"),
     ]
@@ -147,7 +147,7 @@ class _TimedMetric:
     """A metric whose ``measure`` is timed as its own part (either metric contract)."""
 
     def __init__(self, metric: Any, parts: Parts) -> None:
-        from synbench.checkpoint_context import measure
+        from synbench.analysis.checkpoint_context import measure
 
         self.name = metric.name
         self.measure = parts.wrap(f"metric:{metric.name}", lambda context: measure(metric, context))

@@ -37,9 +37,9 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import synbench.checkpoint_context
+import synbench.analysis.checkpoint_context
 import synbench.execution.cell_runner
-from synbench.checkpoint_context import measure as measure_metric
+from synbench.analysis.checkpoint_context import measure as measure_metric
 from synbench.config.suite import Suite, load_suite
 from synbench.execution.cell_runner import CellRunner
 from synbench.execution.cells import Cell, Schedule, expand_cells
@@ -122,7 +122,7 @@ class Phases:
             (CellRunner, "__init__", self._init),
             (CellRunner, "on_checkpoint", self._on_checkpoint),
             (RolloutCollector, "collect", _adding(self.current, "rollouts")),
-            (synbench.checkpoint_context, "analyse_synergy", _adding(self.current, "metrics")),
+            (synbench.analysis.checkpoint_context, "analyse_synergy", _adding(self.current, "metrics")),
             (synbench.execution.cell_runner, "run_level_values", _adding(self.once, "metrics")),
             (StoreWriter, "add_checkpoint", _adding(self.written, "storage")),
             (StoreWriter, "finish_cell", _adding(self.once, "storage")),

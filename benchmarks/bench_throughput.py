@@ -64,8 +64,8 @@ class Evaluation:
     def __call__(self, step: int, policy: Any) -> None:
         if step != self.last_step:
             return
-        from synbench.checkpoint_context import CheckpointContext
-        from synbench.checkpoint_context import measure as measure_metric
+        from synbench.analysis.checkpoint_context import CheckpointContext
+        from synbench.analysis.checkpoint_context import measure as measure_metric
         from synbench.config.suite import Evaluation as EvaluationSpec
         from synbench.execution.cells import evaluation_settings
         from synbench.execution.collector import RolloutCollector

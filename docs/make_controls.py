@@ -1,4 +1,4 @@
-"""Regenerate docs/controls.md's tables and figures from synbench.controls, synbench.validity and co.
+"""Regenerate docs/controls.md's tables and figures from the controls, validity and co. of synbench.analysis.
 
     .venv/bin/python docs/make_controls.py
 
@@ -13,7 +13,7 @@ import sys
 from functools import cache
 from pathlib import Path
 
-from synbench import controls, synergy_controls, validity
+from synbench.analysis import controls, synergy_controls, validity
 
 DOCS = Path(__file__).resolve().parent
 START, END = "<!-- controls-table:start -->", "<!-- controls-table:end -->"
@@ -36,8 +36,8 @@ def controls_rows() -> tuple[dict, ...]:
 
 @cache
 def candidate_rows() -> tuple[dict, ...]:
-    """The verdicts of the chance-corrected spatiotemporal areas tried (synbench.area_candidates)."""
-    from synbench.area_candidates import CANDIDATES
+    """The verdicts of the chance-corrected spatiotemporal areas tried (synbench.analysis.area_candidates)."""
+    from synbench.analysis.area_candidates import CANDIDATES
 
     return tuple(validity.validity_table(CANDIDATES, variants=("reference",)))
 

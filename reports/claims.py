@@ -18,8 +18,8 @@ settings, e.g. the slices of one study run as separate stores (``--only``): the 
 read with those of 3 m/s, the spring presets with the default one.
 
 Means and sds are over seeds (sd with ddof 1); every p-value is two-sided; n is the number of seeds per
-group. Trends are Spearman's ρ with an exact permutation p (:func:`synbench.studies.spearman_trend`, the
-design's smallest attainable p beside it as ``spearman_p_min``); two-group comparisons add the exact
+group. Trends are Spearman's ρ with an exact permutation p (:func:`synbench.analysis.studies.spearman_trend`,
+the design's smallest attainable p beside it as ``spearman_p_min``); two-group comparisons add the exact
 permutation p of the difference of means (``p_exact``) and its design floor (``p_min_exact``) beside
 Welch's. **One family per file**: every p-value a claims file prints is Holm-adjusted across all of them
 (:func:`adjust_family`; ``<key>_adjusted`` beside each, ``multiplicity`` at the top), and the claims
@@ -45,11 +45,11 @@ from typing import Any
 import numpy as np
 from scipy import stats as scipy_stats
 
+from synbench.analysis.report_validity import report_metric_validity
+from synbench.analysis.studies import spearman_trend
 from synbench.metric_table import reduction, steps_kept_past
 from synbench.metrics import exact
 from synbench.metrics.stats import compare, exact_p_min, summary
-from synbench.report_validity import report_metric_validity
-from synbench.studies import spearman_trend
 
 FINAL_ONLY = ("energy_ref",)  # the reference code's energy proxy Σ|a|·|Δq|: no run-level value for arms
 RUN_METRICS = (
@@ -181,7 +181,7 @@ def flag_counts(cells: Sequence[Mapping[str, Any]]) -> dict[str, int]:
 
 
 def _degenerate(reason: str | None) -> bool:
-    """Flag rule 5 (identical rollouts), as synbench.synergy_analysis.is_degenerate reads a flag reason."""
+    """Flag rule 5 (identical rollouts), as synergy_analysis.is_degenerate reads a flag reason."""
     return any(part.startswith("degenerate") for part in (reason or "").split("; "))
 
 
@@ -325,7 +325,7 @@ def synergy_claims(report: Mapping[str, Any], store: str, a: str, b: str) -> dic
     """
     from scipy.stats import binomtest
 
-    from synbench.synergy_extraction import load_synergy_set
+    from synbench.analysis.synergy_extraction import load_synergy_set
 
     out: dict[str, Any] = {"a": a, "b": b, "agents": {}}
     cells = finished(report)
@@ -821,8 +821,8 @@ def claims_of(report: Mapping[str, Any], args: argparse.Namespace) -> dict[str, 
 def validity(report: Mapping[str, Any]) -> dict[str, Any]:
     """Each synergy metric's validity at the store's protocol and shape, as every report shows it.
 
-    ``{run metric: {"status", "tasks", "reasons", "protocols"}}`` (:mod:`synbench.report_validity`): a
-    claim on a metric whose status is ``fail`` is not a synergy finding under the store's protocol.
+    ``{run metric: {"status", "tasks", "reasons", "protocols"}}`` (:mod:`synbench.analysis.report_validity`):
+    a claim on a metric whose status is ``fail`` is not a synergy finding under the store's protocol.
     """
     found = {m["name"]: report_metric_validity(report, m["name"]) for m in report.get("metrics", [])}
     return {name: entry for name, entry in found.items() if entry is not None}

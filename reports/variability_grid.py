@@ -25,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.synergy_analysis import is_degenerate
 from synbench.config.suite import Evaluation
 from synbench.execution.cells import evaluation_settings
 from synbench.execution.collector import RolloutCollector
 from synbench.metrics import synergy
 from synbench.plugins import create_plugin_manager
 from synbench.standard_metrics import performance_per_rollout, ucm_analysis_of_checkpoint
-from synbench.synergy_analysis import is_degenerate
 
 SETTINGS: list[dict[str, Any]] = [
     {"kind": "none"},

@@ -5,8 +5,10 @@ This module is the public API: the names a plugin author imports. Everything els
 
 from __future__ import annotations
 
-from synbench.aggregation import aggregate_report
 from synbench.algorithm_base import AlgorithmBase
+from synbench.analysis.aggregation import aggregate_report
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.studies import REGIONS, region
 from synbench.api import (
     SIGNALS_KEY,
     Agent,
@@ -38,7 +40,6 @@ from synbench.capabilities import (
     capabilities_of,
     require,
 )
-from synbench.checkpoint_context import CheckpointContext
 from synbench.deprecation import warn_deprecated
 from synbench.errors import (
     DependencyNotInstalled,
@@ -67,7 +68,6 @@ from synbench.performance_kinds import PERFORMANCE_KINDS
 from synbench.randomness import env_rng_owners, preserved_random_state
 from synbench.rollout import RolloutBatch
 from synbench.signals import SIGNALS, Signal
-from synbench.studies import REGIONS, region
 from synbench.variability import NO_VARIABILITY, Variability
 from synbench.version import VERSION as __version__
 

@@ -476,8 +476,8 @@ class EvaluationSettings:
 class MetricContext(Protocol):
     """What a metric's ``measure(context)`` is handed: the shape of :class:`synbench.CheckpointContext`.
 
-    The cell runner hands a :class:`synbench.CheckpointContext` (``synbench.checkpoint_context``, which
-    builds on this module); a metric's annotation names this protocol so that the import goes one way.
+    The cell runner hands a :class:`synbench.CheckpointContext` (``synbench.analysis.checkpoint_context``,
+    which builds on this module); a metric's annotation names this protocol so that the import goes one way.
 
     Attributes:
         batch: the checkpoint's rollouts (R rollouts × T steps; :mod:`synbench.rollout`).
@@ -497,7 +497,7 @@ class MetricContext(Protocol):
 
     @property
     def analysis(self) -> Any:
-        """The checkpoint's synergy analysis (:class:`synbench.synergy_analysis.CheckpointAnalysis`)."""
+        """The synergy analysis (a :class:`~synbench.analysis.synergy_analysis.CheckpointAnalysis`)."""
         ...
 
     @property
@@ -529,7 +529,7 @@ class Metric(Protocol):
         check_tolerance: the default tolerance rule of ``synbench check`` (docs/ci.md) for all its
             run-level values, e.g. ``"abs:0.5"``, or a mapping run-level name → rule.
         synergy: a :class:`synbench.SynergyMeasure` for a synergy metric: checked on controls of known
-            synergy at each run's protocol and shape (:mod:`synbench.validity`), its columns marked.
+            synergy at each run's protocol and shape (:mod:`synbench.analysis.validity`), its columns marked.
     """
 
     name: str
@@ -552,8 +552,8 @@ class Metric(Protocol):
 class LegacyMetric(Protocol):
     """A metric of the older contract: ``compute(batch, agent, settings)`` instead of ``measure(context)``.
 
-    Deprecated: still registered and computed (through :func:`synbench.checkpoint_context.measure`), with a
-    ``DeprecationWarning`` at registration; stops working in synbench 0.3.
+    Deprecated: still registered and computed (through :func:`synbench.analysis.checkpoint_context.measure`),
+    with a ``DeprecationWarning`` at registration; stops working in synbench 0.3.
     """
 
     name: str

@@ -5,14 +5,14 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+from synbench.analysis.synergy_analysis import SYNERGY_METRICS
+from synbench.analysis.synergy_extraction import SYNERGY_COUNTS
 from synbench.errors import PluginError
 from synbench.execution.executors import LocalExecutor
 from synbench.execution.ray_executor import RayExecutor
 from synbench.hookspecs import Register, hookimpl
 from synbench.posture_metrics import POSTURE_METRICS
 from synbench.standard_metrics import STANDARD_METRICS
-from synbench.synergy_analysis import SYNERGY_METRICS
-from synbench.synergy_extraction import SYNERGY_COUNTS
 
 COLUMN_ORDER = (
     "performance",

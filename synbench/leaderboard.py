@@ -17,13 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from synbench.analysis.report_validity import column_validity, store_validity
+from synbench.analysis.studies import build_studies
+from synbench.analysis.synergy_analysis import is_degenerate
+from synbench.analysis.synergy_report import synergy_sections
 from synbench.metric_table import RunMetricDefinition, run_definitions_from_dicts
 from synbench.metrics import exact, stats
-from synbench.report_validity import column_validity, store_validity
 from synbench.store import Store
-from synbench.studies import build_studies
-from synbench.synergy_analysis import is_degenerate
-from synbench.synergy_report import synergy_sections
 
 REPORT_SCHEMA = "synbench.report"
 REPORT_SCHEMA_VERSION = 1
@@ -143,8 +143,8 @@ def build_report(
         store: an open results store.
         test: the two-sample test between algorithms (``"welch"``, ``"student"``, ``"mannwhitney"``).
         validity: judge every synergy metric on the controls at each configuration's protocol and shape
-            (:mod:`synbench.report_validity`; kept in the store's ``validity.json``) and put the verdicts
-            in ``validity`` and ``tables[].validity``; ``False``: both empty.
+            (:mod:`synbench.analysis.report_validity`; kept in the store's ``validity.json``) and put the
+            verdicts in ``validity`` and ``tables[].validity``; ``False``: both empty.
         metrics: the metric objects to judge (default: the registered ones).
     """
     run = store.latest_run()

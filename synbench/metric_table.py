@@ -226,7 +226,8 @@ class SynergyMeasure:
 
     A metric that declares one (its optional ``synergy`` attribute) is measured on synthetic policies with
     k = 1, 2, 3 … J synergies and on still and copied ones, at each run's own shape and protocol
-    (:mod:`synbench.validity`, docs/controls.md), and every report marks its values valid or not there.
+    (:mod:`synbench.analysis.validity`, docs/controls.md), and every report marks its values valid or not
+    there.
 
     Attributes:
         kind: ``"area"`` (higher = fewer components reconstruct the signal = more synergy: it must fall as

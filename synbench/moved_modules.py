@@ -28,6 +28,11 @@ _FAMILIES: dict[str, tuple[str, ...]] = {
         "cell", "cells", "cell_schedules", "cell_messages", "cell_runner", "cell_group", "collector",
         "recorder", "executors", "ray_executor",
     ),
+    "analysis": (
+        "synergy_analysis", "synergy_extraction", "synergy_report", "synergy_controls", "controls",
+        "checkpoint_context", "robustness", "studies", "aggregation", "validity", "report_validity",
+        "area_candidates",
+    ),
 }  # fmt: skip
 
 MOVED: dict[str, str] = {

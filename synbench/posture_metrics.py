@@ -5,7 +5,7 @@ at every checkpoint, the PCA of the R postures after the rollouts' last step
 (:mod:`synbench.metrics.postures`): the VAF of the first two postural synergies, its chance level and the
 number of synergies for 80 % and 90 % of the variance. They are descriptive (``direction = "neither"``:
 fewer postural synergies is not a better policy) and not synergy measures in the sense of
-:mod:`synbench.validity` (the action-only controls have no postures). Not applicable without posture
+:mod:`synbench.analysis.validity` (the action-only controls have no postures). Not applicable without posture
 joints or ``qpos``, with fewer than J + 1 rollouts (the rank of R postures is at most R − 1, so any R ≤ J
 postures read as few synergies), or where the postures do not vary.
 """
@@ -23,10 +23,11 @@ from synbench.metric_table import RunLevel
 from synbench.metrics import postures
 
 if TYPE_CHECKING:  # pragma: no cover
-    from synbench.checkpoint_context import CheckpointContext
+    from synbench.analysis.checkpoint_context import CheckpointContext
 
 POSTURE_ANALYSIS = "synbench.postures"
-"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the checkpoint's posture PCA."""
+"""The :meth:`~synbench.analysis.checkpoint_context.CheckpointContext.shared` key of the checkpoint's posture
+PCA."""
 
 POSTURE_SPREAD = 1e-6
 """Least RMS spread of the postures (rad, over joints and rollouts) below which they count as not varying:

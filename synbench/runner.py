@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from synbench import provenance
+from synbench.analysis.synergy_analysis import SYNERGY_METRICS
 from synbench.config.suite import Suite
 from synbench.execution.cell_group import CellGroup, group_jobs, item_messages, run_item
 from synbench.execution.cell_runner import CellJob, CellOutcome, cell_messages, run_cell
@@ -28,7 +29,6 @@ from synbench.planning.resources import Resources, algorithm_threads, decide_res
 from synbench.planning.run import plan_run
 from synbench.plugins import Plugins, create_plugin_manager
 from synbench.store import StoreWriter, check_output_dir, exclusive_run
-from synbench.synergy_analysis import SYNERGY_METRICS
 from synbench.tensorboard_log import TensorBoardLog
 
 __all__ = [

@@ -1,7 +1,8 @@
 """The standard per-checkpoint metrics (docs/metrics.md §4, §5, §10), as Metric objects over a RolloutBatch.
 
 Each value is computed per rollout and then averaged over the R rollouts. The synergy areas (``sa``,
-``spatial_sa``) are in :mod:`synbench.synergy_analysis`: they share one analysis of the checkpoint's window.
+``spatial_sa``) are in :mod:`synbench.analysis.synergy_analysis`: they share one analysis of the checkpoint's
+window.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from synbench.metrics import energy, ucm
 from synbench.rollout import RolloutBatch
 
 if TYPE_CHECKING:  # pragma: no cover
-    from synbench.checkpoint_context import CheckpointContext
+    from synbench.analysis.checkpoint_context import CheckpointContext
 
 PERFORMANCE_DIRECTIONS: dict[str, Direction] = {
     "distance": "higher",
@@ -383,7 +384,8 @@ class GaitPhase:
 
 
 UCM_ANALYSIS = "synbench.ucm"
-"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the checkpoint's UCM analysis."""
+"""The :meth:`~synbench.analysis.checkpoint_context.CheckpointContext.shared` key of the checkpoint's UCM
+analysis."""
 
 
 def ucm_analysis_of_checkpoint(context: CheckpointContext) -> ucm.UCMResult | None:

@@ -1,4 +1,4 @@
-"""Aggregates across tasks (synbench.metrics.aggregates, synbench.aggregation, synbench aggregate).
+"""Aggregates across tasks (synbench.metrics.aggregates, synbench.analysis.aggregation, synbench aggregate).
 
 Checked against independent computations: scipy's trimmed mean, scipy's Mann-Whitney U, and a bootstrap
 written out here by hand; and on a hand-made report with failed runs and a task one algorithm lacks.
@@ -13,7 +13,7 @@ import pytest
 from conftest import ARM_PD_SMOKE_GROUP, run_cli
 from scipy import stats
 
-from synbench.aggregation import aggregate, aggregate_report
+from synbench.analysis.aggregation import aggregate, aggregate_report
 from synbench.metrics import aggregates
 
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synbench.area_candidates import ChanceCorrected, SurrogateExcess
-from synbench.checkpoint_context import CheckpointContext
-from synbench.controls import (
+from synbench.analysis.area_candidates import ChanceCorrected, SurrogateExcess
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.controls import (
     ControlProtocol,
     ControlShape,
     apply_protocol,

@@ -28,8 +28,8 @@ from synbench import (
     capabilities_of,
     require,
 )
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.api import OPTIONAL_SIGNALS, REQUIRED_SIGNALS
-from synbench.checkpoint_context import CheckpointContext
 from synbench.errors import SynbenchError
 from synbench.execution.cells import _located, id_hyperparameters
 from synbench.execution.collector import RolloutCollector
@@ -324,9 +324,9 @@ def test_undeclared_missing_signals_fail_and_declared_ones_are_none_and_not_appl
 
 
 def test_a_checkpoint_whose_rollouts_end_before_the_window_is_flagged_not_computed():
+    from synbench.analysis.synergy_analysis import analyse_synergy, window_not_reached
     from synbench.api import EvaluationSettings
     from synbench.standard_metrics import WindowError
-    from synbench.synergy_analysis import analyse_synergy, window_not_reached
 
     batch = RolloutCollector(ArmEnv(limit=6), 3, 20, seed=0, dt=0.05).collect(ScriptedPolicy(np.ones(3)))
     info = ArmAgent().info({})

@@ -18,12 +18,12 @@ import pytest
 from conftest import make_plugin_dist
 from store_contents import first_difference, store_contents
 
+from synbench.analysis.robustness import DEFAULT_GRID, robustness_table
 from synbench.execution.cell_group import CellGroup, cell_group_messages, group_jobs, group_key
 from synbench.execution.cell_messages import CellFailed, CellFinished, CellStarted, CheckpointDone
 from synbench.execution.cell_runner import CellJob, cell_messages
 from synbench.execution.collector import RolloutCollector
 from synbench.plugins import load_plugins
-from synbench.robustness import DEFAULT_GRID, robustness_table
 from synbench.runner import execute, plan_run
 from synbench.variability import Variability
 

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from conftest import REPO
 
+from synbench.analysis.synergy_analysis import analyse_synergy
 from synbench.leaderboard import build_report
 from synbench.metric_table import SeriesPoint, run_level_values
 from synbench.plugins import load_plugins
 from synbench.rollout import RolloutBatch
 from synbench.runner import execute, plan_run
 from synbench.store import Store
-from synbench.synergy_analysis import analyse_synergy
 
 FAKE_SUITE = REPO / "tests" / "suites" / "fake.toml"
 

@@ -7,10 +7,10 @@ import warnings
 import numpy as np
 import pytest
 
-import synbench.checkpoint_context as checkpoint_context
+import synbench.analysis.checkpoint_context as checkpoint_context
 from synbench import CheckpointContext, PluginError, hookimpl
+from synbench.analysis.checkpoint_context import measure
 from synbench.builtin import COLUMN_ORDER, METRIC_ORDER, in_column_order
-from synbench.checkpoint_context import measure
 from synbench.plugins import create_plugin_manager
 
 

@@ -1,8 +1,9 @@
-"""Controls with a known answer, and the rule that judges a synergy metric on them (synbench.validity).
+"""Controls with a known answer, and the rule that judges a synergy metric on them
+(synbench.analysis.validity).
 
-The policies are built as synbench.controls says (rank k, unequal strengths, saturation, a closed loop, the
-noise drawn as the collector draws it); the rule is tested on hand-made observations; the verdicts at the
-arms' shape are what docs/controls.md claims (the whole table is in the slow set: about a minute).
+The policies are built as synbench.analysis.controls says (rank k, unequal strengths, saturation, a closed
+loop, the noise drawn as the collector draws it); the rule is tested on hand-made observations; the verdicts
+at the arms' shape are what docs/controls.md claims (the whole table is in the slow set: about a minute).
 """
 
 from __future__ import annotations
@@ -10,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from synbench import controls, validity
-from synbench.controls import ARM_SHAPE, ControlShape
+from synbench.analysis import controls, validity
+from synbench.analysis.controls import ARM_SHAPE, ControlShape
+from synbench.analysis.validity import Observation, judge
 from synbench.metric_table import SynergyMeasure
-from synbench.validity import Observation, judge
 from synbench.variability import NO_VARIABILITY, Variability, noisy_action, rollout_generator
 
 pytestmark = pytest.mark.xdist_group("controls")  # one worker builds the module's fixtures once
@@ -89,7 +90,7 @@ def test_the_open_loop_noise_is_drawn_as_the_collector_draws_it():
 
 
 def test_a_protocol_is_named_as_the_robustness_grid_names_it():
-    from synbench.robustness import DEFAULT_GRID
+    from synbench.analysis.robustness import DEFAULT_GRID
 
     names = {p.name for p in controls.PROTOCOLS}
     assert {p.name for p in DEFAULT_GRID} <= names

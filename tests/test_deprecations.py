@@ -96,7 +96,7 @@ def test_the_moved_paths_are_the_modules_that_moved():
     for old, new in MOVED.items():
         assert not (REPO / (old.replace(".", "/") + ".py")).exists(), f"{old} is a file again: unlist it"
         assert (REPO / (new.replace(".", "/") + ".py")).exists(), f"{old} moved to {new}, which is missing"
-    assert {"synbench.suite", "synbench.overlay", "synbench.collector", "synbench.executors"} <= set(MOVED)
+    assert "synbench.collector" in MOVED and "synbench.validity" in MOVED  # the paths docs/*.md named
 
 
 def test_an_unknown_old_path_is_still_an_import_error():

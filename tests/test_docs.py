@@ -384,8 +384,15 @@ def test_every_module_and_name_docs_architecture_md_names_exists():
     make = _make_architecture()
     text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
     text = re.sub(re.escape(make.START) + r".*?" + re.escape(make.END), "", text, flags=re.S)  # generated
+    from synbench.moved_modules import MOVED
+
     names = set(re.findall(r"\b(synbench(?:_[a-z]+)?(?:\.[A-Za-z_]+)*)", text))
-    assert len(names) > 40
+    packages = "|".join(p.name for p in (REPO / "synbench").iterdir() if (p / "__init__.py").exists())
+    for package, rest in re.findall(rf"(?<![\w/.])({packages})/((?:[a-z_]+)?(?:\.[A-Za-z_]+)*)", text):
+        names.add(".".join(["synbench", package, *filter(None, rest.split("."))]))  # the picture's paths
+    assert len(names) > 45
+    old = sorted(n for n in names if any(n == o or n.startswith(o + ".") for o in MOVED))
+    assert not old, f"docs/architecture.md names module paths from before the packages: {old}"
     for name in sorted(names):
         parts = name.split(".")
         for cut in range(len(parts), 0, -1):  # the longest importable prefix, then attributes

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from synbench import ActuatedJoints, InvalidParameterError, MujocoModel, capabilities_of
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.synergy_analysis import analyse_synergy
 from synbench.execution.collector import RolloutCollector
 from synbench.plugins import load_plugins
 from synbench.standard_metrics import Energy, EnergyRef, Performance
-from synbench.synergy_analysis import analyse_synergy
 from synbench.testing import check_agent
 
 NO_FALL = {"terminate_when_unhealthy": False}

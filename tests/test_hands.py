@@ -18,7 +18,7 @@ pytest.importorskip(
 )
 
 from synbench import InvalidParameterError, WindowSpec
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.config.suite import load_suite
 from synbench.execution.cells import expand_cells
 from synbench.execution.collector import RolloutCollector

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from synbench import AgentInfo, RolloutBatch, WindowSpec
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.metrics import postures
 from synbench.posture_metrics import POSTURE_METRICS
 

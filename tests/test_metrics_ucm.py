@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec
-from synbench.checkpoint_context import CheckpointContext
 from synbench.metrics import ucm
 from synbench.rollout import RolloutBatch
 from synbench.standard_metrics import UCMSynergyIndex, UCMSynergyIndexZ

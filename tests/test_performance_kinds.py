@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from synbench import AgentInfo, RolloutBatch, WindowSpec
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.execution.collector import RolloutCollector
 from synbench.plugins import create_plugin_manager, load_plugins
 from synbench.standard_metrics import EEIndex, Performance, PerformanceEnergy

@@ -118,7 +118,7 @@ def test_every_flag_reason_the_analysis_writes_is_counted_by_name() -> None:
     from synbench_reports.reporters import _flag_note
 
     from synbench import WindowSpec
-    from synbench.synergy_analysis import window_not_reached
+    from synbench.analysis.synergy_analysis import window_not_reached
 
     reasons = [
         "rollout 0 travelled 0.001 m < 1 m",

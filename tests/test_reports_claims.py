@@ -537,8 +537,8 @@ def test_rejudge_recovers_the_exact_p_from_rho_and_the_design_alone(claims):
 def test_the_synergy_claims_read_w1s_signs_from_the_stored_sets(claims, tmp_path):
     from scipy.stats import binomtest
 
-    from synbench.synergy_extraction import SynergySet
-    from synbench.synergy_report import synergy_sections
+    from synbench.analysis.synergy_extraction import SynergySet
+    from synbench.analysis.synergy_report import synergy_sections
 
     joints = ["bthigh", "bshin", "bfoot", "fthigh", "fshin", "ffoot"]
     running = np.array([0.5, 0.3, 0.2, -0.5, -0.4, -0.3])  # the back limb against the front limb

@@ -6,7 +6,14 @@ import re
 
 import pytest
 
-from synbench.robustness import DEFAULT_GRID, VERDICTS, claims_of, protocol, robustness_table, verdict
+from synbench.analysis.robustness import (
+    DEFAULT_GRID,
+    VERDICTS,
+    claims_of,
+    protocol,
+    robustness_table,
+    verdict,
+)
 
 
 def _report(rho: float, p: float, sac: float, td3: float, p_cmp: float | None) -> dict:

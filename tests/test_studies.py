@@ -8,10 +8,10 @@ import json
 
 import pytest
 
+from synbench.analysis.studies import region
 from synbench.leaderboard import build_report
 from synbench.plugins import create_plugin_manager
 from synbench.store import CheckpointRecord, Store, StoreWriter
-from synbench.studies import region
 
 pytestmark = pytest.mark.xdist_group("studies")  # one worker builds the module's fixtures once
 
@@ -230,7 +230,7 @@ def test_a_numeric_sweep_carries_the_spearman_trend_of_sea_and_performance(repor
 
 
 def test_a_trend_needs_three_points_two_values_and_a_varying_metric():
-    from synbench.studies import spearman_trend
+    from synbench.analysis.studies import spearman_trend
 
     assert spearman_trend([1, 2], [1.0, 2.0]) is None
     assert spearman_trend([1, 1, 1], [1.0, 2.0, 3.0]) is None

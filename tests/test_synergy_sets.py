@@ -9,15 +9,15 @@ import numpy as np
 import pytest
 from conftest import REPO
 
-from synbench import controls, synergy_controls
-from synbench.checkpoint_context import CheckpointContext
-from synbench.metrics import synergies
-from synbench.synergy_extraction import (
+from synbench.analysis import controls, synergy_controls
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.synergy_extraction import (
     SYNERGY_COUNT,
     SYNERGY_COUNT_NMF,
     decompose,
     load_synergy_set,
 )
+from synbench.metrics import synergies
 
 pytestmark = pytest.mark.xdist_group("synergy_sets")  # one worker builds the module's fixtures once
 
@@ -78,7 +78,7 @@ def test_a_synergy_set_round_trips_through_its_stored_file(tmp_path):
 
 
 def test_both_counts_read_one_decomposition_per_checkpoint(monkeypatch):
-    import synbench.synergy_extraction as extraction
+    import synbench.analysis.synergy_extraction as extraction
 
     calls = []
     real = extraction.decompose
@@ -123,8 +123,8 @@ def test_docs_controls_md_shows_the_validation_table_as_the_code_computes_it(val
     block = re.search(re.escape(make.SYNERGY_START) + r"\n(.*?)" + re.escape(make.SYNERGY_END), text, re.S)
     assert block, "docs/controls.md lacks its synergy-table markers"
     assert block.group(1) == make.synergy_table_markdown(validation), (
-        "docs/controls.md's synergy table differs from synbench.synergy_controls; regenerate it with "
-        "`.venv/bin/python docs/make_controls.py`"
+        "docs/controls.md's synergy table differs from synbench.analysis.synergy_controls; regenerate it "
+        "with `.venv/bin/python docs/make_controls.py`"
     )
 
 

@@ -7,9 +7,9 @@ import json
 import pytest
 from conftest import pd_store, report_json, run_cli
 
-from synbench import report_validity
-from synbench.controls import ControlShape
-from synbench.report_validity import (
+from synbench.analysis import report_validity
+from synbench.analysis.controls import ControlShape
+from synbench.analysis.report_validity import (
     VALIDITY_FILE,
     configuration_cases,
     report_metric_validity,
@@ -62,12 +62,12 @@ def test_each_distinct_case_is_judged_once_and_kept_beside_the_store(tmp_path, m
     calls = []
 
     def fake(metrics, shape, protocol, settings):
-        from synbench.validity import Verdict
+        from synbench.analysis.validity import Verdict
 
         calls.append((shape, protocol.name))
         return {m.name: Verdict(m.name, "fail", ("does not rank k (matched)",)) for m in metrics}, 0.5
 
-    monkeypatch.setattr("synbench.validity.timed_assess", fake)
+    monkeypatch.setattr("synbench.analysis.validity.timed_assess", fake)
     monkeypatch.setattr(report_validity, "_MEMO", {})
     table = {"checkpoint": [{"name": "sa", "synergy": {"kind": "area", "across_trials": True}}]}
     cells = [_cell("A", [0.4], [400]), _cell("B", [0.41], [401])]  # one rounded shape, one protocol
@@ -187,7 +187,7 @@ def test_a_real_store_keeps_its_verdicts_and_every_format_shows_them(tmp_path):
 @pytest.mark.slow  # two judgements at the arms' shape (seconds each): the slow set
 def test_a_run_at_the_arms_shape_is_judged_as_docs_controls_md_shows(monkeypatch):
     """The store's path (cases, settings, rounding) and docs/controls.md's table give one verdict."""
-    from synbench import controls, validity
+    from synbench.analysis import controls, validity
     from synbench.plugins import load_plugins
 
     monkeypatch.setattr(report_validity, "_MEMO", {})

@@ -2,7 +2,7 @@
 
 A JSON report carries, per table, ``validity``: for each run-level column read from a synergy metric,
 whether that metric passes its controls at the table's protocol and shape (``"pass"``, ``"fail"``,
-``"not assessed"``) and why (synbench.report_validity). Every reporter marks the column heading
+``"not assessed"``) and why (synbench.analysis.report_validity). Every reporter marks the column heading
 (:func:`mark`: ✓ passes, ✗ fails, ? not assessed), writes one note under the table naming the protocol and
 the failures (:func:`validity_note`), never makes a failing column's value the bold "best", and the
 Summary states the findings on passing metrics first (:func:`finding_is_valid`).

@@ -1,7 +1,7 @@
 """``synbench aggregate STORE``: IQM, mean, median and optimality gap across configurations, with intervals.
 
-The aggregates of :mod:`synbench.aggregation` (docs/metrics.md §12) for the chosen metrics, printed as a
-table (``--format rich``, the default) or JSON (``json``: every number, the performance profiles
+The aggregates of :mod:`synbench.analysis.aggregation` (docs/metrics.md §12) for the chosen metrics, printed
+as a table (``--format rich``, the default) or JSON (``json``: every number, the performance profiles
 included). Each configuration of the store is one task, each finished cell one run.
 """
 
@@ -31,7 +31,7 @@ def aggregate(
     output_format: str = typer.Option("rich", "--format", help="rich or json."),
 ) -> None:
     """Aggregate run-level metrics across the store's configurations (rliable's statistics)."""
-    from synbench.aggregation import DEFAULT_METRICS, aggregate_report
+    from synbench.analysis.aggregation import DEFAULT_METRICS, aggregate_report
     from synbench.errors import SynbenchError
     from synbench.leaderboard import build_report
     from synbench.store import Store

@@ -195,11 +195,11 @@ def check(
 def gated_validity(store: Any, names: list[str]) -> dict[str, Any]:
     """Each gated run-level metric that is a synergy measure: its validity at the run's protocol and shape.
 
-    ``{metric: {"status", "tasks", "reasons", "protocols"}}`` (:func:`synbench.report_validity
+    ``{metric: {"status", "tasks", "reasons", "protocols"}}`` (:func:`synbench.analysis.report_validity
     .report_metric_validity`), judged on the controls as every report judges it (docs/controls.md).
     """
+    from synbench.analysis.report_validity import report_metric_validity
     from synbench.leaderboard import build_report
-    from synbench.report_validity import report_metric_validity
 
     report = build_report(store)
     found = {name: report_metric_validity(report, name) for name in names}

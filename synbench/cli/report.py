@@ -22,14 +22,14 @@ def render_report(
     """Build the report of the store at ``out`` and render it with the reporter ``report_format``.
 
     ``robustness``: a ``robustness.json`` whose verdicts every claim line of the Summary states; without
-    it, one found beside the store (:func:`synbench.robustness.robustness_beside`) is used.
+    it, one found beside the store (:func:`synbench.analysis.robustness.robustness_beside`) is used.
     """
     import sqlite3
 
+    from synbench.analysis.robustness import read_robustness, robustness_beside
     from synbench.errors import StoreError
     from synbench.leaderboard import build_report
     from synbench.plugins import load_plugins
-    from synbench.robustness import read_robustness, robustness_beside
     from synbench.store import Store, atomic_write_text, check_output_file
 
     reporter = load_plugins().reporters.get(report_format)

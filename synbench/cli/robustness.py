@@ -1,8 +1,8 @@
 """``synbench robustness STORE --out DIR``: re-evaluate a store's kept models under a grid of protocols.
 
-Each protocol of the grid (:data:`synbench.robustness.DEFAULT_GRID`, or the ``--protocol`` names chosen
-from it) is one ``synbench evaluate STORE --set evaluation.…`` into ``DIR/<protocol>`` (no retraining; a
-protocol the store was itself evaluated with reuses the store). The protocols are evaluated together:
+Each protocol of the grid (:data:`synbench.analysis.robustness.DEFAULT_GRID`, or the ``--protocol`` names
+chosen from it) is one ``synbench evaluate STORE --set evaluation.…`` into ``DIR/<protocol>`` (no retraining;
+a protocol the store was itself evaluated with reuses the store). The protocols are evaluated together:
 the protocols of one kept cell run in one worker, which reads each model file once per checkpoint and
 collects alike rollouts once (:mod:`synbench.execution.cell_group`), each protocol's store exactly what its
 own ``synbench evaluate`` would write. Then every claim of the reports (each trend along a sweep, each
@@ -28,7 +28,7 @@ from synbench.cli.run import _workers_option
 from synbench.execution.executors import AUTO
 
 if TYPE_CHECKING:  # pragma: no cover
-    from synbench.robustness import Protocol
+    from synbench.analysis.robustness import Protocol
 
 ROBUSTNESS_SCHEMA = "synbench.robustness"
 ROBUSTNESS_SCHEMA_VERSION = 1
@@ -47,8 +47,8 @@ def robustness(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress lines and no table."),
 ) -> None:
     """Re-evaluate STORE's kept models under each evaluation protocol; say which verdicts keep their sign."""
+    from synbench.analysis.robustness import DEFAULT_GRID, VERDICTS, robustness_table
     from synbench.errors import SynbenchError
-    from synbench.robustness import DEFAULT_GRID, VERDICTS, robustness_table
     from synbench.store import atomic_write_text
 
     by_name = {p.name: p for p in DEFAULT_GRID}

@@ -333,7 +333,7 @@ def keep_validity(out: Path) -> None:
     """Judge the store's synergy metrics on their controls and keep the verdicts (``validity.json``).
 
     What a leaderboard does on its way; a ``--quiet`` run prints none, so it does this alone, and every
-    later report reads the kept verdicts (:mod:`synbench.report_validity`).
+    later report reads the kept verdicts (:mod:`synbench.analysis.report_validity`).
     """
     from synbench.leaderboard import build_report
     from synbench.store import Store

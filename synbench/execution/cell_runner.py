@@ -26,8 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from synbench.analysis.checkpoint_context import CheckpointContext, measure
+from synbench.analysis.synergy_extraction import SYNERGY_COUNTS, synergy_file_bytes
 from synbench.api import Policy, TrainContext
-from synbench.checkpoint_context import CheckpointContext, measure
 from synbench.errors import SynbenchError
 from synbench.execution.cell import Cell
 from synbench.execution.cell_messages import (
@@ -42,7 +43,6 @@ from synbench.metric_table import run_level_values
 from synbench.plugins import Plugins, PluginSelection
 from synbench.rollout import RolloutBatch
 from synbench.store import CheckpointRecord, cell_file
-from synbench.synergy_extraction import SYNERGY_COUNTS, synergy_file_bytes
 from synbench.training_log import TrainingLog
 
 SYNERGY_COUNT_NAMES = frozenset(metric.name for metric in SYNERGY_COUNTS)

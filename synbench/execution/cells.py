@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from synbench.analysis.synergy_analysis import window_not_reached
 from synbench.api import AgentInfo, EvaluationSettings, WindowSpec, resolve_parameters
 from synbench.capabilities import StartSpread, capabilities_of
 from synbench.config.algorithm_sweeps import (
@@ -36,7 +37,6 @@ from synbench.execution.cell import (
     training_payload,
 )
 from synbench.execution.cell_schedules import Schedules, TrainingPlace
-from synbench.synergy_analysis import window_not_reached
 from synbench.variability import Variability
 
 if TYPE_CHECKING:  # pragma: no cover

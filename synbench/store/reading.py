@@ -112,7 +112,7 @@ class Store(Database):
             # existed evaluated without any
             cell["variability"] = (spec.get("settings") or {}).get("variability") or {"kind": "none"}
             cell["align"] = (spec.get("settings") or {}).get("align") or "peak"  # the synergy alignment
-            cell["settings"] = spec.get("settings")  # every evaluation setting (synbench.report_validity)
+            cell["settings"] = spec.get("settings")  # every evaluation setting (report_validity)
             by_id[cell["id"]] = cell
         order = cell_ids if cell_ids is not None else sorted(by_id)
         return [by_id[c] for c in order if c in by_id]

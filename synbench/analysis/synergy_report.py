@@ -1,7 +1,7 @@
 """The report's synergy sets: per configuration, how many synergies each algorithm uses, and whose are alike.
 
 Read from the synergy sets the evaluation stored with every checkpoint
-(``cells/<cell id>/synergies/<step>.npz``, :mod:`synbench.synergy_extraction`), so a report shows and
+(``cells/<cell id>/synergies/<step>.npz``, :mod:`synbench.analysis.synergy_extraction`), so a report shows and
 compares them without re-running anything. For each agent table (docs/metrics.md §11):
 
 - ``algorithms``: per algorithm, each seed's final synergy set (the PCA directions up to its count, the NMF
@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from synbench.analysis.synergy_extraction import SynergySet, load_synergy_set
 from synbench.metrics import synergies
-from synbench.synergy_extraction import SynergySet, load_synergy_set
 
 REPORT_SHUFFLES = 200
 """Shuffles of each chance level in a report (the pairs' chance levels are averaged)."""

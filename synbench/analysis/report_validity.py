@@ -2,14 +2,14 @@
 
 For every agent configuration of a run (cells sharing an ``agent_label`` and an evaluation protocol),
 :func:`configuration_cases` reads the protocol (variability, alignment) and the evaluation settings from
-the cells' own records, and the shape (:class:`synbench.controls.ControlShape`) from their checkpoints:
-J = the actuators, R = the rollouts, L = the median synergy window, the policies' movement and
+the cells' own records, and the shape (:class:`synbench.analysis.controls.ControlShape`) from their
+checkpoints: J = the actuators, R = the rollouts, L = the median synergy window, the policies' movement and
 saturation as the median of the checkpoints' ``movement`` and ``saturation`` metrics (a store written
 before they existed: the movement estimated from ``energy_index``, the saturation 0, and said so). The
 shape is rounded (:func:`rounded_shape`) so that near-equal configurations share one judgement.
 
-:func:`store_validity` judges each distinct case once with :func:`synbench.validity.assess` (the metrics
-registered now, by the names the store's metric table declares as synergy measures) and keeps the
+:func:`store_validity` judges each distinct case once with :func:`synbench.analysis.validity.assess` (the
+metrics registered now, by the names the store's metric table declares as synergy measures) and keeps the
 verdicts in ``validity.json`` beside the store (written atomically; a read-only store is judged in memory
 only). ``synbench run`` writes it when a run ends, every ``synbench report`` reads it and judges what is
 missing, so the verdicts always follow from the store and the controls, never from a hand-written table.
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from synbench.analysis.controls import ControlProtocol, ControlShape, protocol_name
 from synbench.api import EvaluationSettings, WindowSpec
-from synbench.controls import ControlProtocol, ControlShape, protocol_name
 from synbench.variability import NO_VARIABILITY, Variability
 
 VALIDITY_FILE = "validity.json"
@@ -70,7 +70,7 @@ class Case:
 
     def key(self, metrics: Sequence[str]) -> str:
         """The cache key: the validity version, protocol, shape, the settings that move metrics, metrics."""
-        from synbench.validity import VALIDITY_VERSION
+        from synbench.analysis.validity import VALIDITY_VERSION
 
         payload = {
             "version": VALIDITY_VERSION,
@@ -224,7 +224,7 @@ def store_validity(
         "settings", "seconds", "verdicts": {metric: verdict dict}}``; a synergy metric whose plugin is not
         installed is ``not assessed`` with that reason.
     """
-    from synbench.validity import timed_assess
+    from synbench.analysis.validity import timed_assess
 
     wanted = synergy_metric_names(metric_table)
     cases = configuration_cases(cells)

@@ -19,16 +19,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from synbench.analysis.synergy_analysis import is_degenerate
 from synbench.api import Direction
 from synbench.metric_table import RunLevel, SynergyMeasure
 from synbench.metrics import synergies
-from synbench.synergy_analysis import is_degenerate
 
 if TYPE_CHECKING:  # pragma: no cover
-    from synbench.checkpoint_context import CheckpointContext
+    from synbench.analysis.checkpoint_context import CheckpointContext
 
 SYNERGIES = "synbench.synergies"
-"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the checkpoint's synergy set."""
+"""The :meth:`~synbench.analysis.checkpoint_context.CheckpointContext.shared` key of the checkpoint's synergy
+set."""
 
 NMF_MAX_ITER = 400
 """Iterations of each NMF fit (scikit-learn's coordinate-descent solver, NNDSVDa start, seed 0)."""
@@ -175,7 +176,7 @@ def extract_synergies(context: CheckpointContext) -> SynergySet | None:
 
 
 COUNT = SynergyMeasure("count")
-"""What the count metrics measure (synbench.validity checks that they rank k on the controls)."""
+"""What the count metrics measure (synbench.analysis.validity checks that they rank k on the controls)."""
 
 
 @dataclass(frozen=True)
@@ -259,7 +260,8 @@ def parallel_count(context: CheckpointContext) -> int | None:
 
 
 PARALLEL_COUNT = "synbench.parallel_count"
-"""The :meth:`~synbench.checkpoint_context.CheckpointContext.shared` key of the parallel-analysis count."""
+"""The :meth:`~synbench.analysis.checkpoint_context.CheckpointContext.shared` key of the parallel-analysis
+count."""
 
 
 @dataclass(frozen=True)

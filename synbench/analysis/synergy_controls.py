@@ -1,10 +1,10 @@
 """Controls with a known answer for the synergy counts and similarities (docs/controls.md, "Synergy sets").
 
-Two families of synthetic policies of :mod:`synbench.controls`' kind (k latent oscillators mixed into
+Two families of synthetic policies of :mod:`synbench.analysis.controls`' kind (k latent oscillators mixed into
 J = 7 joints, per-rollout amplitudes), evaluated under a protocol, decomposed by
-:func:`synbench.synergy_extraction.extract_synergies` exactly as a checkpoint is:
+:func:`synbench.analysis.synergy_extraction.extract_synergies` exactly as a checkpoint is:
 
-- **signed** (:func:`synbench.controls.latent_actions` with synergies of equal strength: the question
+- **signed** (:func:`synbench.analysis.controls.latent_actions` with synergies of equal strength: the question
   here is which synergies, not how many): sinusoidal latents through a signed mixing matrix M; the PCA
   count must be k, and the PCA synergies must span M's columns (subspace similarity 1 against
   the truth, chance level against an unrelated M of another seed);
@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from synbench.checkpoint_context import CheckpointContext
-from synbench.controls import (
+from synbench.analysis.checkpoint_context import CheckpointContext
+from synbench.analysis.controls import (
     ARM_SHAPE,
     LEAD,
     PROTOCOLS,
@@ -36,8 +36,8 @@ from synbench.controls import (
     movement_of,
     period,
 )
+from synbench.analysis.synergy_extraction import SynergySet, extract_synergies
 from synbench.metrics import synergies
-from synbench.synergy_extraction import SynergySet, extract_synergies
 
 UNRELATED_SEED = 99
 """Seed of the unrelated mixing matrices (another policy's synergies)."""
@@ -65,8 +65,8 @@ def sparse_mixing(k: int, joints: int = JOINTS, seed: int = 0) -> np.ndarray:
 def nonnegative_actions(k: int, shape: ControlShape = ARM_SHAPE, seed: int = 0) -> np.ndarray:
     """A policy of k non-negative synergies, (R, T, J) in [0, 1]: max(sin, 0) latents through a sparse M.
 
-    As :func:`synbench.controls.latent_actions` otherwise (periods, per-rollout amplitudes U(0.5, 1.5),
-    equal strengths, the shape's movement).
+    As :func:`synbench.analysis.controls.latent_actions` otherwise (periods, per-rollout
+    amplitudes U(0.5, 1.5), equal strengths, the shape's movement).
     """
     joints = shape.joints
     if not 1 <= k <= joints:

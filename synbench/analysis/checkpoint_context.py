@@ -14,13 +14,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, TypeVar
 
+from synbench.analysis.synergy_analysis import CheckpointAnalysis, analyse_synergy
 from synbench.api import AgentInfo, EvaluationSettings
 from synbench.rollout import RolloutBatch
-from synbench.synergy_analysis import CheckpointAnalysis, analyse_synergy
 
 T = TypeVar("T")
 
-_ANALYSIS = "synbench.synergy_analysis"
+_ANALYSIS = "synbench.analysis.synergy_analysis"
 
 
 class CheckpointContext:

@@ -1,10 +1,10 @@
 """The synergy analysis of one checkpoint (window, areas, curves, near-static flag) and its metrics.
 
-The analysis runs once per checkpoint (:attr:`synbench.checkpoint_context.CheckpointContext.analysis`); the
-metrics ``sa``, ``spatial_sa``, ``window_length`` and
-``flagged`` are registered :class:`synbench.api.Metric` objects like any other, reading that one analysis.
-``sa`` declares the run-level values FSA, DSA and SEA (docs/metrics.md §2: SA(last), SA(last) − SA(first),
-max SA − min SA over the run's checkpoints in training order).
+The analysis runs once per checkpoint
+(:attr:`synbench.analysis.checkpoint_context.CheckpointContext.analysis`); the metrics ``sa``, ``spatial_sa``,
+``window_length`` and ``flagged`` are registered :class:`synbench.api.Metric` objects like any other, reading
+that one analysis. ``sa`` declares the run-level values FSA, DSA and SEA (docs/metrics.md §2: SA(last),
+SA(last) − SA(first), max SA − min SA over the run's checkpoints in training order).
 """
 
 from __future__ import annotations

@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from synbench.analysis.report_validity import report_metric_validity
 from synbench.metrics import aggregates
-from synbench.report_validity import report_metric_validity
 
 DEFAULT_METRICS = ("performance", "spatial_sa", "spatial_sea", "fsa", "sea")
 """The metrics ``synbench aggregate`` aggregates unless told others."""

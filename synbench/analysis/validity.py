@@ -3,10 +3,11 @@
 A synergy metric is valid for a protocol and a shape, not in general: docs/controls.md shows the
 spatiotemporal areas failing under noise with peak alignment and the spatial area passing. This module
 measures each metric that declares a :class:`synbench.SynergyMeasure` on the controls of
-:mod:`synbench.controls`, built at a run's own shape (:class:`~synbench.controls.ControlShape`: joints,
-rollouts, window, the policies' movement and saturation) under its protocol (variability, alignment),
-with its own evaluation settings (R² variant, rule, components, thresholds), through the metric's own
-``measure`` — exactly as a checkpoint is measured — and decides (:func:`judge`):
+:mod:`synbench.analysis.controls`, built at a run's own shape
+(:class:`~synbench.analysis.controls.ControlShape`: joints, rollouts, window, the policies' movement and
+saturation) under its protocol (variability, alignment), with its own evaluation settings (R² variant, rule,
+components, thresholds), through the metric's own ``measure`` — exactly as a checkpoint is measured — and
+decides (:func:`judge`):
 
 - **ranked by k**: in every family of positive controls (open loop at the run's movement, open loop
   saturating, closed loop) the value, averaged over the control seeds, falls strictly as k grows for an
@@ -19,8 +20,8 @@ with its own evaluation settings (R² variant, rule, components, thresholds), th
   still policy scores as coordination); **not assessed** when the metric has no value on the controls
   (it needs signals they lack, e.g. a task Jacobian).
 
-:func:`assess` is the whole decision for one (protocol, shape); :mod:`synbench.report_validity` finds a
-store's (protocol, shape) pairs, caches the verdicts beside the store and attaches them to the report.
+:func:`assess` is the whole decision for one (protocol, shape); :mod:`synbench.analysis.report_validity` finds
+a store's (protocol, shape) pairs, caches the verdicts beside the store and attaches them to the report.
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ from typing import Any, Literal
 
 import numpy as np
 
-from synbench import controls
+from synbench.analysis import controls
+from synbench.analysis.checkpoint_context import CheckpointContext, measure
+from synbench.analysis.controls import CONTROL_SEEDS, ControlProtocol, ControlShape
 from synbench.api import EvaluationSettings
-from synbench.checkpoint_context import CheckpointContext, measure
-from synbench.controls import CONTROL_SEEDS, ControlProtocol, ControlShape
 from synbench.metric_table import SynergyMeasure
 
 VALIDITY_VERSION = 1
@@ -93,7 +94,8 @@ def control_batches(shape: ControlShape, protocol: ControlProtocol) -> Iterable[
 
     ``control`` is a family of :data:`FAMILIES` (with its k) or a negative control (``"still"``,
     ``"hold"``, ``"copies"``; k ``None``); each positive control once per seed of
-    :data:`~synbench.controls.CONTROL_SEEDS`, the noise of seed s drawn from rollout seeds 1000·s + r.
+    :data:`~synbench.analysis.controls.CONTROL_SEEDS`, the noise of seed s drawn
+    from rollout seeds 1000·s + r.
     """
     variability = protocol.variability
     for seed in CONTROL_SEEDS:

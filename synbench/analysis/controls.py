@@ -32,7 +32,7 @@ trial-to-trial variability, alignment):
   (:func:`synbench.variability.rollout_generator`), in the open loop through
   :func:`synbench.variability.applied_action`, in the closed loop step by step.
 
-:mod:`synbench.validity` measures every synergy metric on these controls at a run's own shape and
+:mod:`synbench.analysis.validity` measures every synergy metric on these controls at a run's own shape and
 protocol and decides pass or fail; docs/controls.md shows the table at the arms' shape.
 """
 
@@ -141,7 +141,7 @@ PROTOCOLS: tuple[ControlProtocol, ...] = tuple(
         Variability("signal_noise", std=0.1),
     )
 )
-"""The protocols of :mod:`synbench.robustness`'s grid, each with and without the peak alignment."""
+"""The protocols of :mod:`synbench.analysis.robustness`'s grid, each with and without the peak alignment."""
 
 
 # --------------------------------------------------------------------------------------------------
@@ -176,7 +176,7 @@ def latent_mixture(
     """The unscaled commands of a policy with k synergies, Σ_p M_jp c_rp w_p(t), (R, T, J).
 
     ``equal``: every synergy of strength 1 instead of :func:`strengths` (the synergy-set controls of
-    :mod:`synbench.synergy_controls`, which ask which synergies, not how many).
+    :mod:`synbench.analysis.synergy_controls`, which ask which synergies, not how many).
     """
     if not 1 <= k <= shape.joints:
         raise ValueError(f"k must be in [1, {shape.joints}], got {k}")

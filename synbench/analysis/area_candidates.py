@@ -3,9 +3,9 @@
 The thesis's spatiotemporal area (``sa``, in each R² variant) reads the protocol under trial noise
 (docs/controls.md). These are the chance-corrected designs tried in its place, each a metric object
 (``measure(context)``, a :class:`~synbench.SynergyMeasure` across trials) so that
-:func:`synbench.validity.assess` judges it exactly as it judges a registered metric. None is registered:
-on the controls none passes every protocol of the robustness grid, so none is a leaderboard column;
-docs/make_controls.py prints their table.
+:func:`synbench.analysis.validity.assess` judges it exactly as it judges a registered metric. None is
+registered: on the controls none passes every protocol of the robustness grid, so none is a leaderboard
+column; docs/make_controls.py prints their table.
 
 The surrogate keeps each joint's own trials (and their noise) and breaks the coordination between joints:
 joint j of surrogate trial r is joint j of trial π_j(r), π_j a random permutation per joint (the pattern
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from synbench.checkpoint_context import CheckpointContext
+from synbench.analysis.checkpoint_context import CheckpointContext
 from synbench.metric_table import SynergyMeasure
 from synbench.metrics import synergy
 
