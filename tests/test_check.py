@@ -1,6 +1,6 @@
 """`synbench baseline` and `synbench check`: the regression gate, its verdicts, its refusals, its JUnit XML.
 
-One real run of a tiny SAC suite is shared by the module (about 20 s); the determinism test runs it once
+One real run of the smallest SAC suite is shared by the module (about 8 s); the determinism test runs it once
 more, and the gate test runs the project's own gate suite with the peak alignment switched off.
 """
 
@@ -24,7 +24,7 @@ from synbench.gate.check import compare_metric
 from synbench.gate.tolerance import DEFAULT_RULE, lookup, parse_assignment, parse_rule
 
 pytestmark = pytest.mark.xdist_group("check")  # one xdist worker: the module's run trains once
-TINY = str(REPO / "tests" / "suites" / "sac_tiny.toml")
+TINY = str(REPO / "tests" / "suites" / "sac_smallest.toml")
 GATE_SUITE = REPO / "suites" / "arm_pd.toml"
 GATE_BASELINE = REPO / "reports" / "baselines" / "arm-pd-smoke.json"
 SYNERGY_SOURCES = {"sa", "spatial_sa", "window_length", "flagged", "rollout_spread"}
@@ -81,7 +81,7 @@ BETTER = (
 def test_the_baseline_freezes_values_summaries_units_directions_and_a_fingerprint(tiny):
     data = load_baseline(tiny["baseline"])
     assert data["schema"] == "synbench.baseline" and data["schema_version"] == 1
-    assert data["suite"] == {"name": "sac-tiny", "profile": None, "seeds": 1}
+    assert data["suite"] == {"name": "sac-smallest", "profile": None, "seeds": 1}
     assert data["fingerprint"]["numbers"].startswith("sha256:")
     assert data["provenance"]["python"]
     (group,) = data["groups"]

@@ -1,4 +1,9 @@
-"""Bad input through the CLI: one clear message (file, key path, what is valid), exit code 2, no traceback."""
+"""Bad input through the CLI: one clear message (file, key path, what is valid), exit code 2, no traceback.
+
+Refusals run in this process (``invoke_cli``: an exception would fail the test as a traceback would); a fresh
+process where the process itself is the subject: click's usage errors, ``--version``/``--help``, a suggestion
+on the real suites, and a plugin found on ``PYTHONPATH``.
+"""
 
 from __future__ import annotations
 
@@ -58,7 +63,7 @@ def assert_user_error(result, *fragments: str) -> None:
 
 @pytest.mark.parametrize("command", ["validate", "run"])
 def test_missing_file(command, tmp_path):
-    assert_user_error(run_cli(command, str(tmp_path / "missing.toml")), "missing.toml: no such suite file")
+    assert_user_error(invoke_cli(command, str(tmp_path / "missing.toml")), "missing.toml: no such suite file")
 
 
 def test_toml_syntax_error_names_the_line(tmp_path):
@@ -83,7 +88,7 @@ def test_unknown_key_and_wrong_type(tmp_path):
     ],
 )
 def test_non_positive_budget(tmp_path, steps, message):
-    assert_user_error(run_cli("run", str(suite_file(tmp_path, steps=steps))), message)
+    assert_user_error(invoke_cli("run", str(suite_file(tmp_path, steps=steps))), message)
 
 
 def test_unknown_algorithm_and_agent_get_did_you_mean(tmp_path):
@@ -125,22 +130,23 @@ def test_algorithm_that_cannot_drive_the_action_space(tmp_path):
 def test_unknown_profile_and_reporter(tmp_path):
     suite = str(REPO / "suites" / "locomotion.toml")
     assert_user_error(
-        run_cli("run", suite, "--profile", "smok"), "unknown profile 'smok'. Did you mean 'smoke'?"
+        invoke_cli("run", suite, "--profile", "smok"), "unknown profile 'smok'. Did you mean 'smoke'?"
     )
     assert_user_error(
-        run_cli("run", suite, "--profile", "smoke", "--format", "htm"), "Unknown reporter 'htm'"
+        invoke_cli("run", suite, "--profile", "smoke", "--format", "htm"), "Unknown reporter 'htm'"
     )
 
 
 def test_report_of_a_directory_that_is_no_store(tmp_path):
-    assert_user_error(run_cli("report", str(tmp_path)), "not a synbench results directory")
+    assert_user_error(invoke_cli("report", str(tmp_path)), "not a synbench results directory")
 
 
 def test_plot_into_a_file_is_refused_before_the_store_is_read(tmp_path):
     (tmp_path / "a-file").write_text("")
     for out in ("a-file", "a-file/below"):
         assert_user_error(
-            run_cli("plot", str(tmp_path / "no-store"), "--out", str(tmp_path / out)), "file, not a directory"
+            invoke_cli("plot", str(tmp_path / "no-store"), "--out", str(tmp_path / out)),
+            "file, not a directory",
         )
 
 
@@ -152,7 +158,7 @@ def test_aggregate_of_a_store_without_a_finished_cell_says_so(tmp_path):
         db.execute("UPDATE cells SET status = 'failed'")
     for output in ("rich", "json"):
         assert_user_error(
-            run_cli("aggregate", str(out), "--format", output),
+            invoke_cli("aggregate", str(out), "--format", output),
             "no finished cells to aggregate (1 failed); run the suite into it again",
         )
 
@@ -176,7 +182,7 @@ def test_unknown_or_invalid_hyperparameter_is_caught_before_training(tmp_path):
         text=text.replace("[algorithms.sac]", "[algorithms.sac]\nhyperparameters = { learning_rat = 1 }"),
     )
     assert_user_error(
-        run_cli("run", str(path), "--out", str(tmp_path / "o")),
+        invoke_cli("run", str(path), "--out", str(tmp_path / "o")),
         "algorithms.sac.hyperparameters",
         "learning_rat",
         "learning_rate",

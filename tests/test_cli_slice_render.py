@@ -14,14 +14,17 @@ SUITE = ["suites/arm_pd.toml", "--profile", "smoke", "--algo", "pd", "--seeds", 
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory):
-    """A slice run (1 of the 3 PD cells), then the full run, which skips the slice's cell."""
+    """A slice run (1 of the 3 PD cells), then a wider slice, which skips the first slice's cell.
+
+    The 3-DOF arms only (the 7-DOF cell's rollouts and validity cost most, and no test here needs it).
+    """
     out = tmp_path_factory.mktemp("slice") / "arm_pd"
     sliced = run_cli("run", *SUITE, "--only", "task=line", "--out", str(out), "--format", "json")
     assert sliced.returncode == 0, sliced.stderr
     assert "1 cells (--only selected 1 of 3), 0 already done, 1 to run" in sliced.stderr
-    full = run_cli("run", *SUITE, "--out", str(out), "--format", "json")
-    assert full.returncode == 0, full.stderr
-    assert "3 cells, 1 already done, 2 to run" in full.stderr
+    wider = run_cli("run", *SUITE, "--only", "dof=3", "--out", str(out), "--format", "json")
+    assert wider.returncode == 0, wider.stderr
+    assert "2 cells (--only selected 2 of 3), 1 already done, 1 to run" in wider.stderr
     return out
 
 
@@ -73,7 +76,7 @@ def _decoded(path) -> np.ndarray:
 
 
 def test_render_replays_a_rollout_into_a_gif(store, tmp_path):
-    cell = cell_ids(store)["Arm3D-7dof-circle"]
+    cell = cell_ids(store)["Arm3D-3dof-circle"]
     out = tmp_path / "arm.gif"
     args = ["render", str(store), "--cell", cell, "--step", "0", "--output", str(out)]
     result = run_cli(*args, "--frames", "50", "--width", "64", "--height", "48")

@@ -148,9 +148,16 @@ def test_a_metric_without_values_on_the_controls_is_not_assessed():
 def arm_verdicts() -> dict:
     from synbench.plugins import load_plugins
 
-    metrics = [m for m in load_plugins().metrics.in_registration_order() if getattr(m, "synergy", None)]
+    registered = {m.name: m for m in load_plugins().metrics.in_registration_order()}
     by_name = {p.name: p for p in controls.PROTOCOLS}
-    return {name: validity.assess(metrics, ARM_SHAPE, by_name[name]) for name in ("none", "motor-0.02")}
+    asked = {  # the metrics each protocol's tests read (a verdict does not depend on its neighbours)
+        "none": ("spatial_sa", "synergy_count", "synergy_count_pa"),
+        "motor-0.02": ("spatial_sa", "sa"),  # no synergy count: the synergy set's NMF is spared
+    }
+    return {
+        name: validity.assess([registered[m] for m in metrics], ARM_SHAPE, by_name[name])
+        for name, metrics in asked.items()
+    }
 
 
 def test_the_spatial_area_passes_with_and_without_the_arms_motor_noise(arm_verdicts):

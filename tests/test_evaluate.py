@@ -65,15 +65,27 @@ def train_sb3(algorithm: str, seed: int, folder: Path, steps: int = 200, every: 
     model.save(folder / "final")  # num_timesteps = steps, the same step as rl_model_<steps>_steps.zip
 
 
-@pytest.fixture(scope="module")
-def sb3_runs(tmp_path_factory) -> Path:
-    """checkpoints/<algorithm>/run<seed>/rl_model_{100,200}_steps.zip from plain SB3: 2 SAC and 2 TD3 runs."""
-    root = tmp_path_factory.mktemp("sb3") / "checkpoints"
+def plain_sb3_runs(root: Path, seeds: tuple[int, ...]) -> Path:
+    """``root/<algorithm>/run<seed>/rl_model_{100,200}_steps.zip`` from plain SB3, SAC and TD3."""
     for algorithm in ("sac", "td3"):
-        for seed in (0, 1):
+        for seed in seeds:
             train_sb3(algorithm, seed, root / algorithm / f"run{seed}")
             (root / algorithm / f"run{seed}" / "final.zip").unlink()
     return root
+
+
+@pytest.fixture(scope="module")
+def sb3_runs(tmp_path_factory) -> Path:
+    """checkpoints/<algorithm>/run0/rl_model_{100,200}_steps.zip: one SAC and one TD3 run of plain SB3."""
+    return plain_sb3_runs(tmp_path_factory.mktemp("sb3") / "checkpoints", seeds=(0,))
+
+
+@pytest.fixture
+def sb3_two_seeds(sb3_runs, tmp_path) -> Path:
+    """:func:`sb3_runs` copied, with a second seed of each algorithm (run1): 2 SAC and 2 TD3 runs."""
+    root = tmp_path / "checkpoints"
+    shutil.copytree(sb3_runs, root)
+    return plain_sb3_runs(root, seeds=(1,))
 
 
 def evaluate(inputs, out: Path, *settings: str, **options) -> list:
@@ -98,7 +110,8 @@ def evaluate(inputs, out: Path, *settings: str, **options) -> list:
 # A directory of SB3 checkpoints made outside synbench
 # --------------------------------------------------------------------------------------------------
 @pytest.mark.slow  # slow set (CI's second step): keeps the README's test command under 3 minutes
-def test_plain_sb3_checkpoints_are_evaluated_and_read_like_any_store(sb3_runs, tmp_path):
+def test_plain_sb3_checkpoints_are_evaluated_and_read_like_any_store(sb3_two_seeds, tmp_path):
+    sb3_runs = sb3_two_seeds
     out = tmp_path / "evaluated"
     result = run_cli(
         "evaluate",
@@ -459,8 +472,8 @@ def test_a_model_file_runs_no_code_when_synbench_loads_it(sb3_runs, tmp_path):
     ],
 )
 def test_bad_inputs_are_refused_in_one_line(sb3_runs, tmp_path, inputs, options, message):
-    (sb3_runs / "junk.zip").write_bytes(b"not a zip")
-    paths = [sb3_runs / p if p != "missing" else tmp_path / p for p in inputs]
+    (tmp_path / "junk.zip").write_bytes(b"not a zip")  # beside, not inside, the shared runs
+    paths = [tmp_path / p if p in ("missing", "junk.zip") else sb3_runs / p for p in inputs]
     with pytest.raises(SynbenchError) as caught:
         plan_evaluation(paths, EvaluateOptions(out=tmp_path / "out", **options), load_plugins())
     assert message in str(caught.value) and "\n" not in str(caught.value)
