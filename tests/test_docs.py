@@ -520,3 +520,11 @@ def test_no_doc_names_a_module_path_from_before_the_packages():
         for match in pattern.finditer(path.read_text(encoding="utf-8"))
     ]
     assert not found, f"name the module where it lives now (synbench.moved_modules.MOVED): {found}"
+
+
+def test_docs_architecture_md_tree_lists_every_package_of_the_core():
+    """The two-level tree names each package of ``synbench/`` once, and no package that is gone."""
+    text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
+    listed = re.findall(r"^[├└]── ([a-z_]+)/ ", text, flags=re.M)
+    packages = sorted(p.name for p in (REPO / "synbench").iterdir() if (p / "__init__.py").is_file())
+    assert sorted(listed) == packages, f"docs/architecture.md's tree: {sorted(listed)}; the core: {packages}"
