@@ -387,11 +387,12 @@ class Algorithm(Protocol):
     # calls it, so a bad schedule is refused before any training.
     # Optional: ``added_hyperparameters: Mapping[str, Any]``, hyperparameters added after results were
     # stored → their default, at which they are left out of the cell id
-    # (synbench.execution.cells.id_hyperparameters). Optional: ``preferred_threads: int`` (>= 1; 1 when
-    # absent), the CPU threads at which one cell trains fastest; the run grants that many, capped at the cores
-    # per busy worker, unless ``--threads`` is given (synbench.execution.executors.cell_threads).
-    # ``TrainContext.num_threads`` is what was granted. Optional, for ``synbench evaluate`` (checkpoints
-    # trained elsewhere; docs/plugins.md, "Loading model files"), together:
+    # (synbench.execution.cells.id_hyperparameters).
+    # Optional: ``preferred_threads: int`` (>= 1; 1 when absent), the CPU threads at which one cell trains
+    # fastest; the run grants that many, capped at the cores per busy worker, unless ``--threads`` is
+    # given (synbench.execution.executors.cell_threads). ``TrainContext.num_threads`` is what was granted.
+    # Optional, for ``synbench evaluate`` (checkpoints trained elsewhere; docs/plugins.md, "Loading model
+    # files"), together:
     # - ``load_policy(model_file, agent, env, hyperparameters, *, num_threads=1) -> Policy``: the frozen
     #   deterministic policy of one model file, for ``env`` (an env of ``agent``, the caller closes it), the
     #   resolved ``hyperparameters`` and ``num_threads`` CPU threads to act with (as TrainContext's); its
