@@ -154,9 +154,8 @@ class Agent(Protocol):
     Optional: ``make_render_env(params, *, width, height)``, which offers the
     :class:`~synbench.capabilities.RenderEnv` capability (``synbench render``); the env itself may offer
     capabilities through ``synbench_capabilities()`` (see :mod:`synbench.capabilities`); and
-    ``id_parameters(params) -> Mapping``, the parameters as a cell id hashes them (default: all), so
-    results stored before a parameter was added or changed keep their ids
-    (``synbench.execution.cell.id_parameters``).
+    ``id_parameters(params) -> Mapping``, the parameters as a cell id hashes them (default: all), so results
+    stored before a parameter was added or changed keep their ids (``execution.cell.id_parameters``).
     """
 
     name: str
@@ -386,8 +385,7 @@ class Algorithm(Protocol):
     # cannot hand out checkpoints at these env steps (e.g. PPO only between iterations); the suite check
     # calls it, so a bad schedule is refused before any training.
     # Optional: ``added_hyperparameters: Mapping[str, Any]``, hyperparameters added after results were
-    # stored → their default, at which they are left out of the cell id
-    # (synbench.execution.cells.id_hyperparameters).
+    # stored → their default, at which they are left out of the cell id (execution.cells.id_hyperparameters).
     # Optional: ``preferred_threads: int`` (>= 1; 1 when absent), the CPU threads at which one cell trains
     # fastest; the run grants that many, capped at the cores per busy worker, unless ``--threads`` is
     # given (synbench.execution.executors.cell_threads). ``TrainContext.num_threads`` is what was granted.
