@@ -508,15 +508,25 @@ def test_the_synergy_controller_runs_as_a_third_party_plugin_with_its_sweep_vali
     assert counts == {1: 1, 3: 3}  # the spatial synergy count finds the controller's K
 
 
-def test_no_doc_names_a_module_path_from_before_the_packages():
-    """The docs name each module where it lives now; the old paths only import for old callers."""
+def test_no_doc_or_source_names_a_module_path_from_before_the_packages():
+    """Docs, imports and docstrings name each module where it lives now; the old paths are for old callers.
+
+    A quoted schema name that reads like a path (``"synbench.validity"``, a file format) is not a path.
+    """
     from synbench.moved_modules import MOVED
 
     pattern = re.compile(r"(?<![\w.])(" + "|".join(re.escape(old) for old in MOVED) + r")\b(?![\"'])")
     docs = [*(REPO / "docs").glob("*.md"), REPO / "README.md", *(REPO / "examples").rglob("*.md")]
+    sources = [
+        path
+        for folder in ("synbench", "plugins", "tests", "benchmarks", "reports", "tools", "docs", "examples")
+        for path in (REPO / folder).rglob("*.py")
+        if path.name not in ("moved_modules.py", "test_deprecations.py")  # they name the old paths
+    ]
+    assert len(sources) > 200
     found = [
         f"{path.relative_to(REPO)}: {match.group(1)}"
-        for path in docs
+        for path in [*docs, *sources]
         for match in pattern.finditer(path.read_text(encoding="utf-8"))
     ]
     assert not found, f"name the module where it lives now (synbench.moved_modules.MOVED): {found}"
